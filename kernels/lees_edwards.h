@@ -1,0 +1,73 @@
+#pragma once
+// The Lees–Edwards bi-periodic cell. This header holds the only code that forms a pair separation or
+// a relative velocity: every kernel (forces, neighbour build, stress, analysis) calls it, so the
+// image convention is written once.
+//
+// Cell [0, L) x [0, H); x along the flow, y across it. The image above (y + H) is shifted by +offset
+// in x and moves gamma_dot * H faster in x than the cell.
+#include <cmath>
+
+namespace shearcell {
+
+struct LeesEdwardsBox {
+  double length = 1.0;          ///< L, along the flow (x), in d
+  double height = 1.0;          ///< H, across the flow (y), in d
+  double offset = 0.0;          ///< x shift of the image above, kept in [0, L)
+  double shear_rate = 0.0;      ///< gamma_dot, in 1/t_i
+  double image_velocity() const { return shear_rate * height; }  ///< x velocity of the image above
+};
+
+/// Separation of j seen from i, minimum image, and the y image index k of j that was used.
+struct PairSeparation {
+  double dx, dy;
+  int image;  ///< j is taken from the image k cells down: (x_j - k offset, y_j - k H)
+};
+
+/// r_ij = r_j(image) - r_i. With k = round((y_j - y_i) / H), j's copy at y_j - k H, x_j - k offset is
+/// the nearest in y; x is then wrapped by L. Valid for |dy| < H / 2 and |dx| < L / 2.
+inline PairSeparation separation(const LeesEdwardsBox& box, double xi, double yi, double xj,
+                                 double yj) {
+  double dy = yj - yi;
+  const double k = std::nearbyint(dy / box.height);
+  dy -= k * box.height;
+  double dx = xj - xi - k * box.offset;
+  dx -= box.length * std::nearbyint(dx / box.length);
+  return {dx, dy, static_cast<int>(k)};
+}
+
+/// v_j(image) - v_i for the image chosen by `separation`: the copy k cells up moves k gamma_dot H
+/// faster, so removing k of them brings j's velocity to the frame of i.
+inline void relative_velocity(const LeesEdwardsBox& box, int image, double vxi, double vyi,
+                              double vxj, double vyj, double& dvx, double& dvy) {
+  dvx = vxj - vxi - image * box.image_velocity();
+  dvy = vyj - vyi;
+}
+
+/// Mean streaming velocity of the linear shear profile at height y (zero at mid-height).
+inline double streaming_velocity(const LeesEdwardsBox& box, double y) {
+  return box.shear_rate * (y - 0.5 * box.height);
+}
+
+/// Brings a grain back into the cell after a drift: crossing y = H shifts x by -offset and v_x by
+/// -gamma_dot H (the mirror for y < 0); x is then wrapped into [0, L). Returns the y image index
+/// removed (+1 crossed the top, -1 the bottom, 0 none), so callers can keep unwrapped displacements.
+inline int wrap_into_cell(const LeesEdwardsBox& box, double& x, double& y, double& vx) {
+  int crossed = 0;
+  if (y >= box.height) {
+    y -= box.height;
+    x -= box.offset;
+    vx -= box.image_velocity();
+    crossed = 1;
+  } else if (y < 0.0) {
+    y += box.height;
+    x += box.offset;
+    vx += box.image_velocity();
+    crossed = -1;
+  }
+  if (y >= box.height) y = 0.0;  // y = H - tiny + H rounding back to exactly H
+  x -= box.length * std::floor(x / box.length);
+  if (x >= box.length) x = 0.0;
+  return crossed;
+}
+
+}  // namespace shearcell
