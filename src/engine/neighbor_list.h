@@ -1,0 +1,75 @@
+#pragma once
+// Half Verlet list with a skin, built from a cell grid, stored flat: pair p joins grains
+// pair_i[p] < pair_j[p] (slots), rows of equal i are contiguous, and each pair's contact history
+// (the tangential spring) and force live beside it so they stream with it. `col_*` is the
+// transposed index: the pairs in which a grain is the j side, in ascending order.
+//
+// The rebuild test is measured relative to the affine shear flow (see `needs_rebuild`), so the
+// rebuild interval does not shrink as the cell grows.
+#include <cstdint>
+
+#include "kernels/cell_grid.h"
+#include "kernels/contact_law.h"
+#include "kernels/lees_edwards.h"
+#include "src/core/aligned_vector.h"
+#include "src/core/grains.h"
+
+namespace shearcell {
+
+class NeighborList {
+ public:
+  void configure(double skin, double max_diameter, bool friction) {
+    skin_ = skin;
+    max_diameter_ = max_diameter;
+    friction_ = friction;
+  }
+  double skin() const { return skin_; }
+  double list_radius() const { return max_diameter_ + skin_; }
+
+  /// Builds the list for the current positions. With `sort`, grains are first permuted along the
+  /// Hilbert curve of the cells. Contact history is carried over by grain id, so it survives both
+  /// the rebuild and the re-sort. Throws InputError when the cell is too small for the stencil.
+  void build(Grains& grains, const LeesEdwardsBox& box, const ContactParameters& law, bool sort);
+
+  /// True when some pair missing from the list could be touching. A pair's separation changes by
+  /// the two grains' non-affine displacements (each at most u_max), by the affine drift
+  /// gamma_dot |r_y| per unit time and by the servo's remap of r_y. A pair that touches at the end
+  /// has |r_y| <= d_max there, so |r_y| <= (d_max + 2 u_max)(1 + servo) all along, and the
+  /// separation changed by at most 2 u_max + (strain + servo) (d_max + 2 u_max)(1 + servo).
+  /// Image pairs across the y boundary obey the same bound since separations are always formed
+  /// with the current offset.
+  bool needs_rebuild(double max_skin_displacement_sq) const;
+
+  /// Accumulated since the last build by the engine: shear strain and sum |ln(H_new / H_old)|.
+  double strain_since_build = 0;
+  double servo_log_since_build = 0;
+  std::int64_t builds = 0;
+
+  std::size_t pairs() const { return pair_i.size(); }
+
+  AlignedVector<std::int32_t> pair_i, pair_j;
+  AlignedVector<double> damping;   ///< eta_n per pair
+  AlignedVector<double> spring;    ///< tangential spring xi (frictional only)
+  AlignedVector<double> fx, fy;    ///< force on j from i
+  AlignedVector<double> ft;        ///< tangential force on j along t (frictional only)
+  AlignedVector<std::int64_t> row_start, col_start, col_pairs;
+
+  /// Rebuilds the derived indices (rows, columns) from pair_i/pair_j, e.g. after a checkpoint load.
+  void index_pairs(std::size_t grain_count);
+
+ private:
+  void bin(const Grains& grains, const LeesEdwardsBox& box);
+  void collect_history(const Grains& grains);
+  double skin_ = 0.3, max_diameter_ = 1.2;
+  bool friction_ = true;
+  CellGrid grid_;
+  AlignedVector<std::int32_t> cell_of_, cell_start_, cell_members_, order_;
+  AlignedVector<std::int32_t> cell_rank_, cell_column_row_;  ///< grid cell <-> curve position
+  AlignedVector<std::int64_t> row_count_;
+  // Contact history keyed by grain id: for id a, entries [history_start_[a], history_start_[a+1])
+  // hold (other id, spring) of each loaded contact, stored under both ids.
+  AlignedVector<std::int64_t> history_start_, history_other_;
+  AlignedVector<double> history_spring_;
+};
+
+}  // namespace shearcell

@@ -1,0 +1,266 @@
+#include "src/engine/simulation.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "kernels/integrate.h"
+#include "kernels/pair_forces.h"
+
+namespace shearcell {
+namespace {
+
+/// Thread t's share of [0, n), in blocks of 8 so SIMD loops start aligned. The split depends only
+/// on n and the thread count, so every reduction is deterministic for a given thread count.
+std::pair<std::size_t, std::size_t> chunk(std::size_t n, int thread, int threads) {
+  const std::size_t blocks = (n + 7) / 8;
+  const std::size_t lo = blocks * thread / threads * 8, hi = blocks * (thread + 1) / threads * 8;
+  return {std::min(lo, n), std::min(hi, n)};
+}
+
+template <class Law, class Real, bool kSample>
+PairSums pair_pass(const LeesEdwardsBox& box, const ContactParameters& law, double dt,
+                   const PairForceInput& in, const PairForceOutput& out, std::size_t n) {
+  const int threads = omp_get_max_threads();
+  std::vector<PairSums> partial(threads);
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    const auto [lo, hi] = chunk(n, t, threads);
+    partial[t] = compute_pair_forces<Law, Real, kSample>(box, law, dt, in, out, lo, hi);
+  }
+  PairSums total;
+  for (const PairSums& s : partial) total += s;
+  return total;
+}
+
+template <bool kFriction, bool kSample>
+GrainSums grain_pass(const GrainPassControl& c, const GrainPassInput& in, const GrainPassState& s,
+                     std::size_t n) {
+  const int threads = omp_get_max_threads();
+  std::vector<GrainSums> partial(threads);
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    const auto [lo, hi] = chunk(n, t, threads);
+    partial[t] = integrate_grains<kFriction, kSample>(c, in, s, lo, hi);
+  }
+  GrainSums total;
+  for (const GrainSums& p : partial) {
+    total.kinetic_xx += p.kinetic_xx;
+    total.kinetic_xy += p.kinetic_xy;
+    total.kinetic_yy += p.kinetic_yy;
+    total.kinetic_energy += p.kinetic_energy;
+    total.fluctuation_sq += p.fluctuation_sq;
+    total.max_skin_displacement_sq = std::max(total.max_skin_displacement_sq, p.max_skin_displacement_sq);
+    total.crossings += p.crossings;
+  }
+  return total;
+}
+
+}  // namespace
+
+void Simulation::set_parameters(const SimulationParameters& p) {
+  params_ = p;
+  list.configure(p.skin, max_diameter(), p.friction);
+}
+
+double Simulation::max_diameter() const {
+  if (grains.size() == 0) return 1.0;
+  return 2.0 * *std::max_element(grains.radius.begin(), grains.radius.end());
+}
+double Simulation::min_diameter() const {
+  if (grains.size() == 0) return 1.0;
+  return 2.0 * *std::min_element(grains.radius.begin(), grains.radius.end());
+}
+
+double Simulation::packing_fraction() const {
+  double area = 0;
+  for (double r : grains.radius) area += std::numbers::pi * r * r;
+  return area / (box.length * box.height);
+}
+
+void Simulation::prime() {
+  list.configure(params_.skin, max_diameter(), params_.friction);
+  double area = 0;
+  for (double r : grains.radius) area += std::numbers::pi * r * r;
+  grain_area_ = area;
+  list.build(grains, box, params_.law, true);
+  // No acceleration is known yet: the first pair pass sees the velocities as they are.
+  grains.vx_est = grains.vx;
+  grains.vy_est = grains.vy;
+  grains.omega_est = grains.omega;
+  sample_pending = step % params_.sample_interval == 0;
+  recompute_forces();
+}
+
+void Simulation::recompute_forces() { compute_pair_forces(sample_pending); }
+
+void Simulation::compute_pair_forces(bool sample) {
+  const PairForceInput in{grains.x.data(),       grains.y.data(),         grains.vx_est.data(),
+                          grains.vy_est.data(),  grains.omega_est.data(), grains.radius.data(),
+                          list.pair_i.data(),  list.pair_j.data(),   list.damping.data()};
+  const PairForceOutput out{list.fx.data(), list.fy.data(), list.ft.data(), list.spring.data()};
+  const std::size_t n = list.pairs();
+  const ContactParameters& law = params_.law;
+  const double dt = params_.dt;
+  const bool mixed = params_.precision == Precision::Mixed;
+  PairSums sums;
+  if (params_.friction) {
+    if (mixed)
+      sums = sample ? pair_pass<FrictionalLaw, float, true>(box, law, dt, in, out, n)
+                    : pair_pass<FrictionalLaw, float, false>(box, law, dt, in, out, n);
+    else
+      sums = sample ? pair_pass<FrictionalLaw, double, true>(box, law, dt, in, out, n)
+                    : pair_pass<FrictionalLaw, double, false>(box, law, dt, in, out, n);
+  } else {
+    if (mixed)
+      sums = sample ? pair_pass<FrictionlessLaw, float, true>(box, law, dt, in, out, n)
+                    : pair_pass<FrictionlessLaw, float, false>(box, law, dt, in, out, n);
+    else
+      sums = sample ? pair_pass<FrictionlessLaw, double, true>(box, law, dt, in, out, n)
+                    : pair_pass<FrictionlessLaw, double, false>(box, law, dt, in, out, n);
+  }
+  pending_pair_sums = sums;
+}
+
+void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
+  const double dt = params_.dt;
+  // The cell's deformation over this step, from the filtered stress of the samples so far.
+  double scale_x = 1.0, scale_y = 1.0;
+  auto servo_rate = [&](double measured) {
+    return std::clamp(params_.servo_gain * (measured - 1.0), -params_.servo_rate_cap,
+                      params_.servo_rate_cap);
+  };
+  switch (control) {
+    case CellControl::Fixed:
+      break;
+    case CellControl::NormalStress:
+      scale_y = std::exp(servo_rate(filtered_stress_yy) * dt);
+      break;
+    case CellControl::IsotropicPressure:
+      scale_x = scale_y = std::exp(servo_rate(filtered_pressure) * dt);
+      break;
+    case CellControl::IsotropicCompression: {
+      const double phi = grain_area_ / (box.length * box.height);
+      if (phi < params_.target_packing) {
+        // The last step lands exactly on the target packing.
+        scale_x = scale_y = std::max(std::exp(-params_.compression_rate * dt),
+                                     std::sqrt(phi / params_.target_packing));
+      }
+      break;
+    }
+  }
+  LeesEdwardsBox after = box;
+  after.length *= scale_x;
+  after.height *= scale_y;
+  after.offset = box.offset * scale_x + box.shear_rate * box.height * dt;
+  after.offset -= after.length * std::floor(after.offset / after.length);
+  if (after.offset >= after.length) after.offset = 0.0;
+
+  const GrainPassControl c{box, after, dt, scale_x, scale_y,
+                           velocity_decay_time > 0 ? std::exp(-dt / velocity_decay_time) : 1.0};
+  const GrainPassInput in{list.fx.data(),        list.fy.data(),        list.ft.data(),
+                          list.row_start.data(), list.col_start.data(), list.col_pairs.data(),
+                          grains.radius.data(),  grains.mass.data(),    grains.inv_mass.data(),
+                          grains.inv_inertia.data()};
+  const GrainPassState s{grains.x.data(),         grains.y.data(),      grains.vx.data(),
+                         grains.vy.data(),        grains.omega.data(),  grains.vx_est.data(),
+                         grains.vy_est.data(),    grains.omega_est.data(), grains.skin_ux.data(),
+                         grains.skin_uy.data(),   grains.displacement_y.data()};
+  const std::size_t n = grains.size();
+  const bool sample = sample_pending;
+  GrainSums g;
+  if (params_.friction)
+    g = sample ? grain_pass<true, true>(c, in, s, n) : grain_pass<true, false>(c, in, s, n);
+  else
+    g = sample ? grain_pass<false, true>(c, in, s, n) : grain_pass<false, false>(c, in, s, n);
+  crossings += g.crossings;
+
+  Sample completed;
+  if (sample) {
+    const double area = box.length * box.height;
+    const PairSums& p = pending_pair_sums;
+    completed.step = step;
+    completed.time = time;
+    completed.strain = strain;
+    completed.length = box.length;
+    completed.height = box.height;
+    completed.offset = box.offset;
+    completed.stress_xx = (p.virial_xx + g.kinetic_xx) / area;
+    completed.stress_xy = (p.virial_xy + g.kinetic_xy) / area;
+    completed.stress_yx = (p.virial_yx + g.kinetic_xy) / area;
+    completed.stress_yy = (p.virial_yy + g.kinetic_yy) / area;
+    completed.packing_fraction = grain_area_ / area;
+    completed.coordination = 2.0 * static_cast<double>(p.contacts) / static_cast<double>(n);
+    completed.kinetic_energy = g.kinetic_energy / static_cast<double>(n);
+    completed.velocity_fluctuation = std::sqrt(g.fluctuation_sq / static_cast<double>(n));
+    // First-order low-pass over servo_filter_time: the servo sees the stress of the last few
+    // contact times, not the noise of one step.
+    const double weight =
+        1.0 - std::exp(-params_.sample_interval * dt / params_.servo_filter_time);
+    filtered_stress_yy += weight * (completed.stress_yy - filtered_stress_yy);
+    filtered_pressure +=
+        weight * (0.5 * (completed.stress_xx + completed.stress_yy) - filtered_pressure);
+  }
+
+  list.strain_since_build += box.shear_rate * dt;
+  list.servo_log_since_build += std::fabs(std::log(scale_x)) + std::fabs(std::log(scale_y));
+  strain += box.shear_rate * dt;
+  box = after;
+  ++step;
+  time += dt;
+  if (list.needs_rebuild(g.max_skin_displacement_sq)) {
+    list.build(grains, box, params_.law, list.builds % params_.sort_interval == 0);
+  }
+  sample_pending = step % params_.sample_interval == 0;
+  compute_pair_forces(sample_pending);
+  if (sample && on_sample) on_sample(completed);
+}
+
+void Simulation::gather_forces(AlignedVector<double>& fx, AlignedVector<double>& fy,
+                               AlignedVector<double>& torque) const {
+  const std::size_t n = grains.size();
+  fx.assign(n, 0.0);
+  fy.assign(n, 0.0);
+  torque.assign(n, 0.0);
+  // Same summation order as integrate_grains, so v(n) here equals the one the integrator forms.
+  for (std::size_t g = 0; g < n; ++g) {
+    double sx = 0, sy = 0, st = 0;
+    for (std::int64_t p = list.row_start[g]; p < list.row_start[g + 1]; ++p) {
+      sx -= list.fx[p];
+      sy -= list.fy[p];
+      if (params_.friction) st += list.ft[p];
+    }
+    for (std::int64_t q = list.col_start[g]; q < list.col_start[g + 1]; ++q) {
+      const std::int64_t p = list.col_pairs[q];
+      sx += list.fx[p];
+      sy += list.fy[p];
+      if (params_.friction) st += list.ft[p];
+    }
+    fx[g] = sx;
+    fy[g] = sy;
+    torque[g] = -grains.radius[g] * st;
+  }
+}
+
+void Simulation::full_step_velocities(AlignedVector<double>& vx, AlignedVector<double>& vy,
+                                      AlignedVector<double>& omega) const {
+  AlignedVector<double> fx, fy, torque;
+  gather_forces(fx, fy, torque);
+  const std::size_t n = grains.size();
+  const double half_dt = 0.5 * params_.dt;
+  vx.resize(n);
+  vy.resize(n);
+  omega.assign(n, 0.0);
+  for (std::size_t g = 0; g < n; ++g) {
+    vx[g] = grains.vx[g] + half_dt * fx[g] * grains.inv_mass[g];
+    vy[g] = grains.vy[g] + half_dt * fy[g] * grains.inv_mass[g];
+    if (params_.friction) omega[g] = grains.omega[g] + half_dt * torque[g] * grains.inv_inertia[g];
+  }
+}
+
+}  // namespace shearcell

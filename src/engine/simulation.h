@@ -1,0 +1,96 @@
+#pragma once
+// The engine's state and its time step. Units inside: mean diameter d, 2D density rho and imposed
+// normal stress P, so t_i = 1 and gamma_dot = I. The driver (run_driver.h) chooses the phase
+// (preparation, shear) by setting the cell control; this class only advances the state.
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "kernels/contact_law.h"
+#include "kernels/pair_forces.h"
+#include "kernels/lees_edwards.h"
+#include "src/core/grains.h"
+#include "src/engine/neighbor_list.h"
+
+namespace shearcell {
+
+enum class Precision { Double, Mixed };
+
+/// How the cell deforms during a step.
+enum class CellControl : std::int64_t {
+  Fixed = 0,                 ///< L and H fixed (constant volume; the offset still advances)
+  NormalStress = 1,          ///< H follows dH/dt / H = k_p (sigma_yy - P) / P (L fixed)
+  IsotropicPressure = 2,     ///< L and H follow the mean pressure (preparation)
+  IsotropicCompression = 3,  ///< L and H shrink at a fixed rate (preparation to a packing)
+};
+
+/// One sample of the stress and the other instantaneous observables at a step (units d, rho, P).
+struct Sample {
+  std::int64_t step = 0;
+  double time = 0, strain = 0;
+  double length = 0, height = 0, offset = 0;
+  double stress_xx = 0, stress_xy = 0, stress_yx = 0, stress_yy = 0;  ///< contact + kinetic
+  double packing_fraction = 0, coordination = 0;
+  double kinetic_energy = 0;          ///< per grain, fluctuating translation + rotation
+  double velocity_fluctuation = 0;    ///< RMS of v - gamma_dot (y - H/2) e_x
+};
+
+struct SimulationParameters {
+  ContactParameters law;
+  bool friction = true;
+  Precision precision = Precision::Double;
+  double dt = 1e-3;
+  double skin = 0.3;
+  std::int64_t sort_interval = 10;   ///< list builds between re-sorts
+  std::int64_t sample_interval = 5;  ///< steps between stress samples (servo and observables)
+  double servo_gain = 2e-3;          ///< k_p t_i
+  double servo_filter_time = 0.25;   ///< t_i, time constant of the sigma_yy filter
+  double servo_rate_cap = 1e-2;      ///< |dH/dt / H| at most this, 1/t_i
+  double compression_rate = 5e-3;    ///< IsotropicCompression rate, 1/t_i
+  double target_packing = 0.8;       ///< IsotropicCompression stops shrinking here
+};
+
+class Simulation {
+ public:
+  Simulation() = default;
+  void set_parameters(const SimulationParameters& p);
+  const SimulationParameters& parameters() const { return params_; }
+
+  Grains grains;
+  NeighborList list;
+  LeesEdwardsBox box;
+  CellControl control = CellControl::Fixed;
+  double velocity_decay_time = 0;  ///< > 0: viscous damping of velocities (preparation)
+
+  std::int64_t step = 0;
+  double time = 0;
+  double strain = 0;               ///< accumulated gamma_dot dt
+  double filtered_stress_yy = 0;   ///< sigma_yy low-pass, drives the normal-stress servo
+  double filtered_pressure = 0;    ///< (sigma_xx + sigma_yy) / 2 low-pass (preparation)
+  bool sample_pending = false;     ///< the last pair pass computed contact sums for a sample
+  PairSums pending_pair_sums;
+  std::int64_t crossings = 0;
+
+  /// Builds the list and computes the pair forces of the current state (after set-up or a load).
+  void prime();
+  /// Advances one step; calls on_sample when a stress sample completes.
+  void advance(const std::function<void(const Sample&)>& on_sample = {});
+  /// Full-step velocities v(n) (not stored in the state: the leapfrog keeps v(n - 1/2)).
+  void full_step_velocities(AlignedVector<double>& vx, AlignedVector<double>& vy,
+                            AlignedVector<double>& omega) const;
+  /// Recomputes the pair forces of the current state, e.g. after the velocities were reset.
+  void recompute_forces();
+
+  double packing_fraction() const;
+  double max_diameter() const;
+  double min_diameter() const;
+
+ private:
+  void compute_pair_forces(bool sample);
+  void gather_forces(AlignedVector<double>& fx, AlignedVector<double>& fy,
+                     AlignedVector<double>& torque) const;
+  SimulationParameters params_;
+  double grain_area_ = 0;
+};
+
+}  // namespace shearcell
