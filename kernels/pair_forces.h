@@ -36,7 +36,7 @@ struct PairForceOutput {
 };
 
 /// Contact sums of one sampled step: the contact part of sum f (x) l, with f the force on i from j
-/// and l = r_i - r_j (compression positive), and the number of force-carrying contacts.
+/// and l = r_i - r_j (compression positive), and the number of touching pairs (overlap > 0).
 struct PairSums {
   double virial_xx = 0, virial_xy = 0, virial_yx = 0, virial_yy = 0;
   std::int64_t contacts = 0;
@@ -103,7 +103,7 @@ PairSums compute_pair_forces(const LeesEdwardsBox& box, const ContactParameters&
       vxy += double(fx) * s.dy;
       vyx += double(fy) * s.dx;
       vyy += double(fy) * s.dy;
-      contacts += fn > Real(0) ? 1 : 0;
+      contacts += touching ? 1 : 0;
     }
   }
   PairSums sums;

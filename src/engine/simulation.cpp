@@ -142,7 +142,9 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
       scale_y = std::exp(servo_rate(filtered_stress_yy) * dt);
       break;
     case CellControl::IsotropicPressure:
-      scale_x = scale_y = std::exp(servo_rate(filtered_pressure) * dt);
+      // A dilute gas carries no pressure to servo on: compress it at a fixed rate first.
+      scale_x = scale_y = std::exp(
+          (filtered_pressure < 0.1 ? -params_.compression_rate : servo_rate(filtered_pressure)) * dt);
       break;
     case CellControl::IsotropicCompression: {
       const double phi = grain_area_ / (box.length * box.height);

@@ -46,7 +46,7 @@ struct SimulationParameters {
   double servo_gain = 2e-3;          ///< k_p t_i
   double servo_filter_time = 0.25;   ///< t_i, time constant of the sigma_yy filter
   double servo_rate_cap = 1e-2;      ///< |dH/dt / H| at most this, 1/t_i
-  double compression_rate = 5e-3;    ///< IsotropicCompression rate, 1/t_i
+  double compression_rate = 1e-2;    ///< preparation: compression rate of a dilute packing, 1/t_i
   double target_packing = 0.8;       ///< IsotropicCompression stops shrinking here
 };
 

@@ -1,0 +1,117 @@
+// shearcell: the command line of INTERFACE.md.
+//   shearcell run CONFIG.toml [--out DIR] [--set SECTION.KEY=VALUE]... [--threads N] [--resume] [--quiet]
+//   shearcell analyze DIR [--set analysis.KEY=VALUE]...
+//   shearcell info FILE.h5
+// Exit status: 0 success, 2 bad input (one message on stderr), 1 failure while running.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "src/config/config_loader.h"
+#include "src/core/errors.h"
+#include "src/engine/offline_analysis.h"
+#include "src/engine/run_driver.h"
+#include "src/io/checkpoint_file.h"
+#include "src/io/h5md_writer.h"
+
+namespace {
+
+int run_main(int argc, char** argv) {
+  CLI::App app{"shearcell: plane shear of polydisperse disks in a Lees-Edwards cell"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("shearcell ") + SHEARCELL_VERSION + " (" +
+                                        SHEARCELL_SIMD_LEVEL + ")");
+
+  std::string config_path, out_dir;
+  std::vector<std::string> overrides;
+  int threads = 0;
+  bool resume = false, quiet = false;
+  long long stop_after = -1;
+  CLI::App* run = app.add_subcommand("run", "run a scene");
+  run->add_option("config", config_path, "scene config (TOML)")->required();
+  run->add_option("--out", out_dir, "output directory (default: out/<config name>)");
+  run->add_option("--set", overrides, "override a config key: SECTION.KEY=VALUE (repeatable)");
+  run->add_option("--threads", threads, "OpenMP threads (overrides run.threads; 0: every core)")
+      ->check(CLI::Range(0, 1024));
+  run->add_flag("--resume", resume, "continue the run checkpointed in the output directory");
+  run->add_flag("--quiet", quiet, "no progress on stderr");
+  run->add_option("--stop-after-steps", stop_after,
+                  "checkpoint and stop after this many steps (testing resume)")
+      ->group("");
+
+  std::string analyze_dir;
+  std::vector<std::string> analyze_overrides;
+  CLI::App* analyze = app.add_subcommand("analyze", "analyse the frames saved in a run directory");
+  analyze->add_option("dir", analyze_dir, "run directory")->required();
+  analyze->add_option("--set", analyze_overrides, "override an analysis key: analysis.KEY=VALUE");
+  analyze->add_flag("--quiet", quiet, "no progress on stderr");
+
+  std::string info_path;
+  CLI::App* info = app.add_subcommand("info", "what a run or checkpoint file holds");
+  info->add_option("file", info_path, "run.h5 or checkpoint.h5")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "shearcell: %s (see shearcell --help)\n", e.what());
+    return 2;
+  }
+
+  if (*run) {
+    shearcell::SceneConfig config = shearcell::load_config(config_path, overrides);
+    shearcell::RunOptions options;
+    options.out_dir = out_dir.empty()
+                          ? std::filesystem::path("out") / std::filesystem::path(config_path).stem()
+                          : std::filesystem::path(out_dir);
+    options.threads = threads;
+    options.resume = resume;
+    options.quiet = quiet;
+    options.stop_after_steps = stop_after;
+    shearcell::install_stop_handlers();
+    return shearcell::run_scene(config, options);
+  }
+  if (*analyze) {
+    for (const auto& o : analyze_overrides)
+      if (o.rfind("analysis.", 0) != 0)
+        throw shearcell::InputError("--set " + o + ": analyze takes only analysis.* keys");
+    return shearcell::analyze_run(analyze_dir, analyze_overrides, quiet);
+  }
+  if (*info) {
+    if (!std::filesystem::exists(info_path))
+      throw shearcell::InputError(info_path + ": no such file");
+    if (shearcell::io::is_checkpoint_file(info_path)) {
+      const auto data = shearcell::io::read_checkpoint(info_path);
+      std::printf("%s: shearcell checkpoint (format %lld), verified checksum\n", info_path.c_str(),
+                  static_cast<long long>(shearcell::io::kCheckpointFormatVersion));
+      for (const auto& [name, v] : data.reals) std::printf("  real    %-40s %zu\n", name.c_str(), v.size());
+      for (const auto& [name, v] : data.integers) std::printf("  integer %-40s %zu\n", name.c_str(), v.size());
+      for (const auto& [name, v] : data.texts) std::printf("  text    %-40s %zu bytes\n", name.c_str(), v.size());
+      return 0;
+    }
+    const shearcell::io::H5mdReader reader(info_path);
+    std::printf("%s", reader.describe().c_str());
+    return 0;
+  }
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run_main(argc, argv);
+  } catch (const shearcell::InputError& e) {
+    std::fprintf(stderr, "shearcell: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "shearcell: error: %s\n", e.what());
+    return 1;
+  }
+}

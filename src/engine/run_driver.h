@@ -1,0 +1,28 @@
+#pragma once
+// A run from config to summary: preparation (random placement, isotropic compression to P or to
+// the target packing), shear to steady state, the measured window, and the files of INTERFACE.md.
+// Checkpoints hold the whole state, so `--resume` continues bit for bit.
+#include <filesystem>
+#include <string>
+
+#include "src/config/scene_config.h"
+
+namespace shearcell {
+
+struct RunOptions {
+  std::filesystem::path out_dir;
+  int threads = 0;      ///< overrides run.threads when > 0
+  bool resume = false;
+  bool quiet = false;
+  /// Stop after this many steps in this process, as if interrupted (tests of resume); < 0: never.
+  long long stop_after_steps = -1;
+};
+
+/// Runs the scene; returns the exit status (0 done, 1 failure, 130/143 interrupted by
+/// SIGINT/SIGTERM after writing a checkpoint). Throws InputError for bad input before any work.
+int run_scene(const SceneConfig& config, const RunOptions& options);
+
+/// Installs the SIGINT/SIGTERM handlers that ask a running scene to checkpoint and stop.
+void install_stop_handlers();
+
+}  // namespace shearcell
