@@ -111,8 +111,6 @@ GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
     }
     vx = (vx + dt * ax) * c.velocity_decay;
     vy = (vy + dt * ay) * c.velocity_decay;
-    s.vx_est[g] = vx + half_dt * ax;
-    s.vy_est[g] = vy + half_dt * ay;
     if constexpr (kFriction) {
       const double w = (s.omega[g] + dt * alpha) * c.velocity_decay;
       s.omega[g] = w;
@@ -128,6 +126,9 @@ GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
     double x = (s.x[g] + dt * vx) * c.scale_x;
     double y = (y0 + dt * vy) * c.scale_y;
     crossings += wrap_into_cell(c.box_after, x, y, vx) != 0 ? 1 : 0;
+    // After the wrap: a grain that crossed carries its velocity in the frame of its new image.
+    s.vx_est[g] = vx + half_dt * ax;
+    s.vy_est[g] = vy + half_dt * ay;
     s.x[g] = x;
     s.y[g] = y;
     s.vx[g] = vx;

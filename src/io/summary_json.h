@@ -1,0 +1,62 @@
+#pragma once
+// summary.json: one flat JSON object of a run's headline numbers (INTERFACE.md), keys in the order
+// they were first set so that the file reads like a report. Doubles are printed in their shortest
+// round-trip form (parsing the text gives back the same double); NaN and infinities, which JSON
+// cannot express, are written as null.
+#include <concepts>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <variant>
+#include <vector>
+
+namespace shearcell::io {
+
+class SummaryJson {
+ public:
+  using Value = std::variant<double, std::int64_t, std::string, bool>;
+
+  /// Setting an existing key replaces its value and keeps its position.
+  void set(std::string_view key, double value);
+  void set(std::string_view key, std::int64_t value);
+  void set(std::string_view key, std::string value);
+  void set(std::string_view key, bool value);
+  // Without these, a string literal would convert to bool and an int would be ambiguous.
+  void set(std::string_view key, const char* value) { set(key, std::string(value)); }
+  template <std::integral Integer>
+  requires(!std::same_as<Integer, bool> &&
+           !std::same_as<Integer, std::int64_t>) void set(std::string_view key, Integer value) {
+    set(key, static_cast<std::int64_t>(value));
+  }
+
+  bool contains(std::string_view key) const;
+  /// The value of `key`, or nullptr.
+  const Value* find(std::string_view key) const;
+  const std::vector<std::pair<std::string, Value>>& entries() const { return entries_; }
+
+  /// The object, one key per line, ending in a newline.
+  std::string to_string() const;
+  /// Writes to_string() through a temporary and a rename. Throws RunError.
+  void write_atomically(const std::filesystem::path& path) const;
+
+  /// Parses a flat JSON object (as written by to_string(), or by hand). Integers without fraction
+  /// or exponent that fit in int64 become int64, other numbers double, null becomes NaN. Throws
+  /// InputError naming the file, the line and what is wrong (missing file, nested values, syntax).
+  static SummaryJson read(const std::filesystem::path& path);
+  static SummaryJson parse(std::string_view text, std::string_view source_name);
+  /// The numeric keys of a flat object (booleans as 0/1, null as NaN); strings are skipped.
+  static std::map<std::string, double> read_numbers(const std::filesystem::path& path);
+
+ private:
+  std::vector<std::pair<std::string, Value>> entries_;
+};
+
+/// `text` as a JSON string literal, quotes included.
+std::string json_quoted(std::string_view text);
+/// `value` as a JSON number in shortest round-trip form, or null when not finite.
+std::string json_number(double value);
+
+}  // namespace shearcell::io
