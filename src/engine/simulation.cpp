@@ -215,8 +215,10 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
   box = after;
   ++step;
   time += dt;
-  if (list.needs_rebuild(g.max_skin_displacement_sq)) {
-    list.build(grains, box, params_.law, list.builds % params_.sort_interval == 0);
+  if (rebuild_scheduled_ || list.needs_rebuild(g.max_skin_displacement_sq)) {
+    list.build(grains, box, params_.law,
+               sort_scheduled_ || list.builds % params_.sort_interval == 0);
+    rebuild_scheduled_ = sort_scheduled_ = false;
   }
   sample_pending = step % params_.sample_interval == 0;
   compute_pair_forces(sample_pending);

@@ -78,6 +78,13 @@ class Simulation {
   /// Full-step velocities v(n) (not stored in the state: the leapfrog keeps v(n - 1/2)).
   void full_step_velocities(AlignedVector<double>& vx, AlignedVector<double>& vy,
                             AlignedVector<double>& omega) const;
+  /// Makes the next step rebuild the list (and re-sort when asked) whether or not the skin test
+  /// asks for it. Rebuilds belong between the grain pass and the pair pass: building between steps
+  /// would discard the pair forces the next grain pass needs.
+  void schedule_rebuild(bool sort) {
+    rebuild_scheduled_ = true;
+    sort_scheduled_ = sort;
+  }
   /// Recomputes the pair forces of the current state, e.g. after the velocities were reset.
   void recompute_forces();
 
@@ -91,6 +98,7 @@ class Simulation {
                      AlignedVector<double>& torque) const;
   SimulationParameters params_;
   double grain_area_ = 0;
+  bool rebuild_scheduled_ = false, sort_scheduled_ = false;
 };
 
 }  // namespace shearcell
