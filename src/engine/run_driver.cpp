@@ -78,8 +78,13 @@ class RunDriver {
   RunDriver(const SceneConfig& config, const RunOptions& options)
       : scene_(resolve_scene(config)), options_(options) {
     const SceneConfig& c = scene_.config;
-    const int threads = options.threads > 0 ? options.threads : static_cast<int>(c.run.threads);
-    if (threads > 0) omp_set_num_threads(threads);
+    int threads = options.threads > 0 ? options.threads : static_cast<int>(c.run.threads);
+    if (threads == 0) {
+      // "Every core", but no more than one thread per 2,000 grains: below that a parallel region
+      // per pass costs more than it saves (and far more on a loaded machine).
+      threads = static_cast<int>(std::clamp<std::int64_t>(scene_.grain_count / 2000, 1, omp_get_num_procs()));
+    }
+    omp_set_num_threads(threads);
     threads_ = omp_get_max_threads();
     const std::int64_t blocks = std::clamp<std::int64_t>(std::llround(std::floor(c.run.measure_strain)), 5, 25);
     for (auto* b : measure_blocks()) *b = BlockAccumulator(static_cast<std::size_t>(blocks));

@@ -66,6 +66,13 @@ GrainSums grain_pass(const GrainPassControl& c, const GrainPassInput& in, const 
 void Simulation::set_parameters(const SimulationParameters& p) {
   params_ = p;
   list.configure(p.skin, max_diameter(), p.friction);
+  // Summed in ascending order, so the value does not depend on the slots' current permutation
+  // (a resumed run must reproduce it bit for bit).
+  std::vector<double> radii(grains.radius.begin(), grains.radius.end());
+  std::sort(radii.begin(), radii.end());
+  double area = 0;
+  for (double r : radii) area += std::numbers::pi * r * r;
+  grain_area_ = area;
 }
 
 double Simulation::max_diameter() const {
@@ -77,17 +84,10 @@ double Simulation::min_diameter() const {
   return 2.0 * *std::min_element(grains.radius.begin(), grains.radius.end());
 }
 
-double Simulation::packing_fraction() const {
-  double area = 0;
-  for (double r : grains.radius) area += std::numbers::pi * r * r;
-  return area / (box.length * box.height);
-}
+double Simulation::packing_fraction() const { return grain_area_ / (box.length * box.height); }
 
 void Simulation::prime() {
-  list.configure(params_.skin, max_diameter(), params_.friction);
-  double area = 0;
-  for (double r : grains.radius) area += std::numbers::pi * r * r;
-  grain_area_ = area;
+  set_parameters(params_);
   list.build(grains, box, params_.law, true);
   // No acceleration is known yet: the first pair pass sees the velocities as they are.
   grains.vx_est = grains.vx;

@@ -318,8 +318,10 @@ void H5mdWriter::write_analysis_array(std::string_view path, std::span<const dou
   if (h5::exists(file_, name)) h5::remove_link(file_, name);
   if (shape.empty()) shape.push_back(data.size());
   const h5::Dataset dataset = h5::write_dataset<double>(file_, name, data, shape);
-  for (const auto& [key, value] : attributes) {
-    std::visit([&](const auto& held) { h5::write_attribute(dataset, key, held); }, value);
+  for (const auto& entry : attributes) {
+    // (No structured binding here: clang 14 cannot capture one in a lambda.)
+    const std::string& key = entry.first;
+    std::visit([&](const auto& held) { h5::write_attribute(dataset, key, held); }, entry.second);
   }
 }
 

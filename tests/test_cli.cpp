@@ -1,0 +1,226 @@
+// The command line as users and scripts rely on it (INTERFACE.md): bad input exits 2 with one
+// message naming the key and the value and loses nothing already written; a run split by
+// restarts equals the run without one, bit for bit; 1 and 2 threads agree.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "cli_helpers.h"
+#include "src/io/checkpoint_file.h"
+#include "src/io/h5md_writer.h"
+#include "src/io/summary_json.h"
+
+namespace shearcell {
+namespace {
+
+using testing::fresh_directory;
+using testing::read_text;
+using testing::shearcell;
+using testing::write_text;
+
+// A small scene (about 80 grains) that runs end to end in a few seconds.
+const char* kTinyScene = R"(
+[cell]
+height = 8.0
+aspect = 1.25
+[flow]
+inertial_number = 0.1
+[run]
+steady_strain = 0.3
+measure_strain = 0.6
+[output]
+frame_interval = 0.1
+checkpoint_minutes = 100.0
+[analysis]
+snapshots = 4
+)";
+
+struct BadInput {
+  const char* name;
+  const char* config;     // appended to the tiny scene
+  const char* args;       // extra arguments
+  const char* must_name;  // the message must contain this
+};
+
+class ConfigErrors : public ::testing::TestWithParam<BadInput> {};
+
+TEST_P(ConfigErrors, ExitTwoWithOneMessageNamingTheKey) {
+  const BadInput& c = GetParam();
+  const auto dir = fresh_directory(std::string("bad-") + c.name);
+  write_text(dir / "scene.toml", std::string(c.config));
+  const auto r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "out").string() +
+                               "' --quiet " + c.args,
+                           dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find(c.must_name), std::string::npos) << r.err;
+  // One message: a single line.
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "run.h5"));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EachClass, ConfigErrors,
+    ::testing::Values(
+        BadInput{"unknown", "[contact]\nfrictoin = 0.5\n", "", "contact.friction"},
+        BadInput{"type", "[cell]\nheight = \"tall\"\n", "", "cell.height"},
+        BadInput{"range", "[contact]\nrestitution = 1.5\n", "", "contact.restitution"},
+        BadInput{"syntax", "[contact\nrestitution = 0.5\n", "", "syntax"},
+        BadInput{"inconsistent", "[flow]\npressure_control = false\n", "", "flow.packing_fraction"},
+        BadInput{"override", "", "--set contact.friction=-1", "contact.friction"},
+        BadInput{"override_form", "", "--set contact.friction", "contact.friction"},
+        BadInput{"tiny_cell", "[cell]\nheight = 3.0\n", "", "cell.height"},
+        BadInput{"threads", "", "--threads -3", "threads"}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+TEST(Cli, MissingConfigAndUnwritableOutputAreRefused) {
+  const auto dir = fresh_directory("refused");
+  auto r = shearcell("run '" + (dir / "nope.toml").string() + "' --quiet", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("nope.toml"), std::string::npos) << r.err;
+  write_text(dir / "scene.toml", kTinyScene);
+  write_text(dir / "a-file", "x");
+  r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "a-file" / "sub").string() + "' --quiet", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
+}
+
+TEST(Cli, AnExistingRunIsNeverOverwritten) {
+  const auto dir = fresh_directory("existing");
+  write_text(dir / "scene.toml", kTinyScene);
+  std::filesystem::create_directories(dir / "out");
+  write_text(dir / "out" / "run.h5", "precious");
+  const auto r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "out").string() + "' --quiet", dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
+  EXPECT_EQ(read_text(dir / "out" / "run.h5"), "precious");
+}
+
+TEST(Cli, ForeignAndCorruptedCheckpointsAreRefused) {
+  const auto dir = fresh_directory("foreign");
+  write_text(dir / "scene.toml", kTinyScene);
+  std::filesystem::create_directories(dir / "out");
+  write_text(dir / "out" / "checkpoint.h5", "this is not HDF5");
+  auto r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "out").string() + "' --resume --quiet", dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("checkpoint"), std::string::npos) << r.err;
+  r = shearcell("info '" + (dir / "out" / "checkpoint.h5").string() + "'", dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+}
+
+/// Every dataset of a run file, by name, as doubles (frames and observables).
+std::map<std::string, std::vector<double>> run_contents(const std::filesystem::path& file) {
+  std::map<std::string, std::vector<double>> out;
+  const io::H5mdReader reader(file);
+  for (std::int64_t k = 0; k < reader.frame_count(); ++k) {
+    const auto f = reader.read_frame(k);
+    const std::string p = "frame" + std::to_string(k) + "/";
+    out[p + "x"] = f.x;
+    out[p + "y"] = f.y;
+    out[p + "vx"] = f.vx;
+    out[p + "vy"] = f.vy;
+    out[p + "omega"] = f.omega;
+    out[p + "edges"] = {f.edges[0][0], f.edges[0][1], f.edges[1][0], f.edges[1][1], f.time,
+                        static_cast<double>(f.step)};
+  }
+  for (const auto& name : reader.observable_names()) {
+    const auto o = reader.read_observable(name);
+    out["obs/" + name] = o.value;
+    out["obs/" + name + "/time"] = o.time;
+  }
+  return out;
+}
+
+std::map<std::string, double> summary_without_timing(const std::filesystem::path& file) {
+  auto m = io::SummaryJson::read_numbers(file);
+  for (const char* k : {"wall_seconds", "particle_steps_per_second", "threads"}) m.erase(k);
+  return m;
+}
+
+TEST(Cli, RestartIsBitIdentical) {
+  const auto dir = fresh_directory("restart");
+  write_text(dir / "scene.toml", kTinyScene);
+  const std::string scene = "'" + (dir / "scene.toml").string() + "'";
+  auto r = shearcell("run " + scene + " --out '" + (dir / "straight").string() + "' --quiet --threads 1", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto steps = static_cast<long long>(io::SummaryJson::read_numbers(dir / "straight" / "summary.json").at("steps"));
+  ASSERT_GT(steps, 10000);
+  // Interrupted twice: once during preparation, once in the measured window.
+  const std::string split = "run " + scene + " --out '" + (dir / "split").string() + "' --quiet --threads 1";
+  r = shearcell(split + " --stop-after-steps " + std::to_string(steps / 2), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_FALSE(std::filesystem::exists(dir / "split" / "summary.json"));
+  r = shearcell(split + " --resume --stop-after-steps " + std::to_string(steps / 2 - 1500), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = shearcell(split + " --resume", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(summary_without_timing(dir / "straight" / "summary.json"),
+            summary_without_timing(dir / "split" / "summary.json"));
+  const auto a = run_contents(dir / "straight" / "run.h5");
+  const auto b = run_contents(dir / "split" / "run.h5");
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [name, values] : a) {
+    ASSERT_TRUE(b.count(name)) << name;
+    EXPECT_TRUE(values == b.at(name)) << name << " differs after a restart";
+  }
+  EXPECT_GT(a.size(), 20u);
+}
+
+TEST(Cli, OneAndTwoThreadsAgree) {
+  const auto dir = fresh_directory("threads");
+  write_text(dir / "scene.toml", kTinyScene);
+  const std::string scene = "'" + (dir / "scene.toml").string() + "'";
+  for (int threads : {1, 2}) {
+    const auto r = shearcell("run " + scene + " --out '" + (dir / std::to_string(threads)).string() +
+                                 "' --quiet --threads " + std::to_string(threads) + " --set run.measure_strain=0.2",
+                             dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+  }
+  // Forces are summed per grain in a fixed order whatever the thread count; only the stress
+  // reductions (and through the servo, H) see a different summation order: round-off.
+  const auto one = run_contents(dir / "1" / "run.h5");
+  const auto two = run_contents(dir / "2" / "run.h5");
+  const auto first_x = one.at("frame0/x"), second_x = two.at("frame0/x");
+  ASSERT_EQ(first_x.size(), second_x.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < first_x.size(); ++k) worst = std::max(worst, std::fabs(first_x[k] - second_x[k]));
+  EXPECT_LT(worst, 1e-6) << "positions at the start of the measured window";
+  const auto s1 = summary_without_timing(dir / "1" / "summary.json");
+  const auto s2 = summary_without_timing(dir / "2" / "summary.json");
+  EXPECT_EQ(s1.at("steps"), s2.at("steps"));
+  EXPECT_NEAR(s1.at("packing_fraction"), s2.at("packing_fraction"), 1e-6);
+}
+
+TEST(Cli, ConstantVolumeRunIsIdenticalForAnyThreadCount) {
+  const auto dir = fresh_directory("threads-cv");
+  write_text(dir / "scene.toml", R"(
+[grains]
+count = 120
+[flow]
+pressure_control = false
+packing_fraction = 0.8
+shear_rate = 0.2
+[run]
+steady_strain = 0.1
+measure_strain = 0.3
+[output]
+frame_interval = 0.1
+[analysis]
+msd = false
+vortices = false
+)");
+  const std::string scene = "'" + (dir / "scene.toml").string() + "'";
+  for (int threads : {1, 2})
+    ASSERT_EQ(shearcell("run " + scene + " --out '" + (dir / std::to_string(threads)).string() + "' --quiet --threads " +
+                            std::to_string(threads),
+                        dir)
+                  .status,
+              0);
+  const auto one = run_contents(dir / "1" / "run.h5");
+  const auto two = run_contents(dir / "2" / "run.h5");
+  for (const auto& [name, values] : one)
+    if (name.rfind("frame", 0) == 0) EXPECT_TRUE(values == two.at(name)) << name;
+}
+
+}  // namespace
+}  // namespace shearcell
