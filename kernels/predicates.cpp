@@ -17,13 +17,7 @@ namespace {
 
 using Expansion = std::vector<double>;
 
-constexpr double kEpsilon = 0x1p-53;          // unit roundoff of round-to-nearest
-constexpr double kSplitter = 0x1p27 + 1.0;    // Dekker's split into two 26-bit halves
-constexpr double kOrientBound = (3.0 + 16.0 * kEpsilon) * kEpsilon;    // Shewchuk's ccwerrboundA
-constexpr double kIncircleBound = (10.0 + 96.0 * kEpsilon) * kEpsilon;  // Shewchuk's iccerrboundA
-// The widened filters add a coordinate-error term computed in floating point; this relative slack
-// covers the rounding of the bound's own few dozen operations.
-constexpr double kBoundSlack = 1.0 + 0x1p-40;
+constexpr double kSplitter = 0x1p27 + 1.0;  // Dekker's split into two 26-bit halves
 
 // a + b = sum + error exactly (Knuth).
 inline void two_sum(double a, double b, double& sum, double& error) {
@@ -78,6 +72,14 @@ struct Workspace {
   Expansion product1, product2;
   Expansion adx, ady, bdx, bdy, cdx, cdy;
   Expansion bc, ca, ab, lift, term_a, term_b, term_c, partial, determinant;
+  // Room for the expansions of well-scaled inputs, so steady use never reallocates.
+  Workspace() {
+    for (Expansion* e : {&merged, &scaled, &accumulated, &compress_scratch, &product1, &product2,
+                         &adx, &ady, &bdx, &bdy, &cdx, &cdy, &bc, &ca, &ab, &lift, &term_a,
+                         &term_b, &term_c, &partial, &determinant}) {
+      e->reserve(256);
+    }
+  }
 };
 
 Workspace& workspace() {
@@ -237,6 +239,8 @@ const Expansion& incircle_determinant(Workspace& w) {
 // The largest component: exact sign, magnitude within an ulp or so of the determinant.
 double leading(const Expansion& e) { return e.empty() ? 0.0 : e.back(); }
 
+}  // namespace
+
 double orient2d_exact(Point2 a, Point2 b, Point2 c) {
   Workspace& w = workspace();
   difference(a.x, c.x, w.adx);
@@ -257,35 +261,21 @@ double incircle_exact(Point2 a, Point2 b, Point2 c, Point2 d) {
   return leading(incircle_determinant(w));
 }
 
-}  // namespace
-
-double orient2d(Point2 a, Point2 b, Point2 c) {
-  const double left = (a.x - c.x) * (b.y - c.y);
-  const double right = (a.y - c.y) * (b.x - c.x);
-  const double determinant = left - right;
-  const double bound = kOrientBound * (std::abs(left) + std::abs(right));
-  if (determinant > bound || -determinant > bound) return determinant;
-  return orient2d_exact(a, b, c);
-}
-
-double incircle(Point2 a, Point2 b, Point2 c, Point2 d) {
-  const double adx = a.x - d.x, ady = a.y - d.y;
-  const double bdx = b.x - d.x, bdy = b.y - d.y;
-  const double cdx = c.x - d.x, cdy = c.y - d.y;
-  const double bdxcdy = bdx * cdy, cdxbdy = cdx * bdy;
-  const double cdxady = cdx * ady, adxcdy = adx * cdy;
-  const double adxbdy = adx * bdy, bdxady = bdx * ady;
-  const double alift = adx * adx + ady * ady;
-  const double blift = bdx * bdx + bdy * bdy;
-  const double clift = cdx * cdx + cdy * cdy;
-  const double determinant =
-      alift * (bdxcdy - cdxbdy) + blift * (cdxady - adxcdy) + clift * (adxbdy - bdxady);
-  const double permanent = (std::abs(bdxcdy) + std::abs(cdxbdy)) * alift +
-                           (std::abs(cdxady) + std::abs(adxcdy)) * blift +
-                           (std::abs(adxbdy) + std::abs(bdxady)) * clift;
-  const double bound = kIncircleBound * permanent;
-  if (determinant > bound || -determinant > bound) return determinant;
-  return incircle_exact(a, b, c, d);
+StaticBounds static_bounds(double extent, double coordinate_error) {
+  // Shewchuk's stage-A bounds hold with the computed permanent replaced by any upper bound on it:
+  // each product of two differences is at most extent^2, so the orient2d permanent is at most
+  // 2 extent^2 and the incircle one (three lifts of 2 extent^2 times sums of 2 extent^2) at most
+  // 12 extent^4. The coordinate-error terms are those of the widened dynamic filters with
+  // m = extent.
+  const double m = extent;
+  const double delta = 2.0 * coordinate_error;
+  const double q = 4.0 * delta * m + 2.0 * delta * delta;
+  StaticBounds bounds;
+  bounds.orient = (kOrientErrorBound * 2.0 * m * m + q) * kBoundSlack;
+  bounds.incircle =
+      (kIncircleErrorBound * 12.0 * (m * m) * (m * m) + 12.0 * m * m * q + 3.0 * q * q) *
+      kBoundSlack;
+  return bounds;
 }
 
 SumPoint translated_point(Point2 p, int i, int j, Point2 u, Point2 w) {
@@ -331,56 +321,6 @@ int incircle_sign(const SumPoint& a, const SumPoint& b, const SumPoint& c, const
   difference_of_sums(c.x, d.x, w.cdx, w);
   difference_of_sums(c.y, d.y, w.cdy, w);
   return sign_of(incircle_determinant(w));
-}
-
-// The widened bounds: each exact coordinate difference is within delta = 2 * coordinate_error of
-// the one formed from the given points, and every difference is at most m in magnitude.
-//  orient2d  = ax by - ay bx:            moves by at most 4 delta m + 2 delta^2 =: q.
-//  incircle  = sum of lift * cross:      lift and cross each move by at most q and are each at
-//                                         most 2 m^2, so each of the three terms moves by at most
-//                                         4 m^2 q + q^2.
-int orient2d_sign_filtered(Point2 a, Point2 b, Point2 c, double coordinate_error) {
-  const double acx = a.x - c.x, acy = a.y - c.y;
-  const double bcx = b.x - c.x, bcy = b.y - c.y;
-  const double left = acx * bcy;
-  const double right = acy * bcx;
-  const double determinant = left - right;
-  const double delta = 2.0 * coordinate_error;
-  const double m = std::max(std::max(std::abs(acx), std::abs(acy)),
-                            std::max(std::abs(bcx), std::abs(bcy)));
-  const double coordinate_term = 4.0 * delta * m + 2.0 * delta * delta;
-  const double bound =
-      (kOrientBound * (std::abs(left) + std::abs(right)) + coordinate_term) * kBoundSlack;
-  if (determinant > bound) return 1;
-  if (-determinant > bound) return -1;
-  return 0;
-}
-
-int incircle_sign_filtered(Point2 a, Point2 b, Point2 c, Point2 d, double coordinate_error) {
-  const double adx = a.x - d.x, ady = a.y - d.y;
-  const double bdx = b.x - d.x, bdy = b.y - d.y;
-  const double cdx = c.x - d.x, cdy = c.y - d.y;
-  const double bdxcdy = bdx * cdy, cdxbdy = cdx * bdy;
-  const double cdxady = cdx * ady, adxcdy = adx * cdy;
-  const double adxbdy = adx * bdy, bdxady = bdx * ady;
-  const double alift = adx * adx + ady * ady;
-  const double blift = bdx * bdx + bdy * bdy;
-  const double clift = cdx * cdx + cdy * cdy;
-  const double determinant =
-      alift * (bdxcdy - cdxbdy) + blift * (cdxady - adxcdy) + clift * (adxbdy - bdxady);
-  const double permanent = (std::abs(bdxcdy) + std::abs(cdxbdy)) * alift +
-                           (std::abs(cdxady) + std::abs(adxcdy)) * blift +
-                           (std::abs(adxbdy) + std::abs(bdxady)) * clift;
-  const double delta = 2.0 * coordinate_error;
-  const double m = std::max(
-      std::max(std::max(std::abs(adx), std::abs(ady)), std::max(std::abs(bdx), std::abs(bdy))),
-      std::max(std::abs(cdx), std::abs(cdy)));
-  const double q = 4.0 * delta * m + 2.0 * delta * delta;
-  const double coordinate_term = 12.0 * m * m * q + 3.0 * q * q;
-  const double bound = (kIncircleBound * permanent + coordinate_term) * kBoundSlack;
-  if (determinant > bound) return 1;
-  if (-determinant > bound) return -1;
-  return 0;
 }
 
 }  // namespace shearcell::predicates

@@ -9,15 +9,20 @@
 // intermediate product overflows or underflows (coordinate differences between about 1e-140 and
 // 1e140), the same domain as Shewchuk's predicates.
 //
-// The error-free transformations rely on every operation being rounded on its own: predicates.cpp
-// is compiled with -ffp-contract=off -fno-fast-math (kernels/*.cpp), which is why nothing in this
-// header is inline.
+// Only the filters are inline. They stay valid under floating-point contraction: fusing a product
+// into an addition removes one rounding, and the bounds hold for every pattern of roundings no
+// larger than one unit roundoff, including "no rounding". The exact stage does not survive
+// contraction (Dekker's split and two-product need every product rounded on its own), so it lives
+// in predicates.cpp, which is compiled with -ffp-contract=off -fno-fast-math (kernels/*.cpp).
+// Nothing here may be compiled with -ffast-math, which would reassociate the filters.
 //
 // Periodic images whose translated coordinates are not representable (x + offset rounds) are
 // handled by the `SumPoint` variants: the exact coordinates are sums of a few doubles, the filter
 // runs on the rounded coordinates with a bound widened by their rounding error, and the exact stage
 // works on the sums themselves.
+#include <algorithm>
 #include <array>
+#include <cmath>
 
 namespace shearcell {
 
@@ -28,14 +33,77 @@ struct Point2 {
 
 namespace predicates {
 
+inline constexpr double kUnitRoundoff = 0x1p-53;
+/// Shewchuk's stage-A bounds (ccwerrboundA, iccerrboundA), relative to the permanents below.
+inline constexpr double kOrientErrorBound = (3.0 + 16.0 * kUnitRoundoff) * kUnitRoundoff;
+inline constexpr double kIncircleErrorBound = (10.0 + 96.0 * kUnitRoundoff) * kUnitRoundoff;
+/// Relative slack on the widened bounds, for the rounding of the bounds' own arithmetic.
+inline constexpr double kBoundSlack = 1.0 + 0x1p-40;
+
+/// The exact stages: the determinant as an expansion, returned as its largest component (exact
+/// sign, magnitude within about an ulp).
+double orient2d_exact(Point2 a, Point2 b, Point2 c);
+double incircle_exact(Point2 a, Point2 b, Point2 c, Point2 d);
+
+/// The plain floating-point determinants, evaluated exactly as the filters below assume.
+inline double orient2d_determinant(Point2 a, Point2 b, Point2 c) {
+  return (a.x - c.x) * (b.y - c.y) - (a.y - c.y) * (b.x - c.x);
+}
+inline double incircle_determinant(Point2 a, Point2 b, Point2 c, Point2 d) {
+  const double adx = a.x - d.x, ady = a.y - d.y;
+  const double bdx = b.x - d.x, bdy = b.y - d.y;
+  const double cdx = c.x - d.x, cdy = c.y - d.y;
+  const double alift = adx * adx + ady * ady;
+  const double blift = bdx * bdx + bdy * bdy;
+  const double clift = cdx * cdx + cdy * cdy;
+  return alift * (bdx * cdy - cdx * bdy) + blift * (cdx * ady - adx * cdy) +
+         clift * (adx * bdy - bdx * ady);
+}
+
+/// Static filter: for points whose coordinate differences are all at most `extent` in magnitude
+/// (e.g. the larger side of their bounding box) and whose coordinates are each within
+/// `coordinate_error` of the exact ones, a plain determinant larger in magnitude than the bound has
+/// the exact sign. One comparison instead of the dynamic filter's permanent, for the price of a
+/// bound that is loose for small triangles (the dynamic filter then decides).
+struct StaticBounds {
+  double orient;
+  double incircle;
+};
+StaticBounds static_bounds(double extent, double coordinate_error);
+
 /// Twice the signed area of triangle (a, b, c): positive when a, b, c turn counter-clockwise,
 /// negative when clockwise, zero when collinear. The sign is exact; the magnitude approximate.
-double orient2d(Point2 a, Point2 b, Point2 c);
+inline double orient2d(Point2 a, Point2 b, Point2 c) {
+  const double left = (a.x - c.x) * (b.y - c.y);
+  const double right = (a.y - c.y) * (b.x - c.x);
+  const double determinant = left - right;
+  const double bound = kOrientErrorBound * (std::abs(left) + std::abs(right));
+  if (determinant > bound || -determinant > bound) return determinant;
+  return orient2d_exact(a, b, c);
+}
 
 /// Positive when d lies inside the circle through a, b, c (taken counter-clockwise), negative when
 /// outside, zero when the four points are cocircular. The sign is exact; the magnitude approximate.
 /// If a, b, c are clockwise the sign is reversed.
-double incircle(Point2 a, Point2 b, Point2 c, Point2 d);
+inline double incircle(Point2 a, Point2 b, Point2 c, Point2 d) {
+  const double adx = a.x - d.x, ady = a.y - d.y;
+  const double bdx = b.x - d.x, bdy = b.y - d.y;
+  const double cdx = c.x - d.x, cdy = c.y - d.y;
+  const double bdxcdy = bdx * cdy, cdxbdy = cdx * bdy;
+  const double cdxady = cdx * ady, adxcdy = adx * cdy;
+  const double adxbdy = adx * bdy, bdxady = bdx * ady;
+  const double alift = adx * adx + ady * ady;
+  const double blift = bdx * bdx + bdy * bdy;
+  const double clift = cdx * cdx + cdy * cdy;
+  const double determinant =
+      alift * (bdxcdy - cdxbdy) + blift * (cdxady - adxcdy) + clift * (adxbdy - bdxady);
+  const double permanent = (std::abs(bdxcdy) + std::abs(cdxbdy)) * alift +
+                           (std::abs(cdxady) + std::abs(adxcdy)) * blift +
+                           (std::abs(adxbdy) + std::abs(bdxady)) * clift;
+  const double bound = kIncircleErrorBound * permanent;
+  if (determinant > bound || -determinant > bound) return determinant;
+  return incircle_exact(a, b, c, d);
+}
 
 /// A point whose exact coordinates are x = sum(x), y = sum(y), the sums taken without rounding.
 struct SumPoint {
@@ -58,10 +126,56 @@ int incircle_sign(const SumPoint& a, const SumPoint& b, const SumPoint& c, const
 /// The sign of orient2d for points known only to within `coordinate_error` per coordinate of the
 /// given ones: +1 or -1 when that sign holds for every such point, 0 when the filter cannot decide
 /// (the caller then evaluates the exact `SumPoint` form).
-int orient2d_sign_filtered(Point2 a, Point2 b, Point2 c, double coordinate_error);
+///
+/// Widening: each exact coordinate difference is within delta = 2 coordinate_error of the one
+/// formed from the given points, and every difference is at most m in magnitude, so orient2d moves
+/// by at most q = 4 delta m + 2 delta^2. In incircle, each lift and each cross product moves by at
+/// most q and is at most 2 m^2, so each of the three lift * cross terms moves by 4 m^2 q + q^2.
+inline int orient2d_sign_filtered(Point2 a, Point2 b, Point2 c, double coordinate_error) {
+  const double acx = a.x - c.x, acy = a.y - c.y;
+  const double bcx = b.x - c.x, bcy = b.y - c.y;
+  const double left = acx * bcy;
+  const double right = acy * bcx;
+  const double determinant = left - right;
+  const double delta = 2.0 * coordinate_error;
+  const double m = std::max(std::max(std::abs(acx), std::abs(acy)),
+                            std::max(std::abs(bcx), std::abs(bcy)));
+  const double coordinate_term = 4.0 * delta * m + 2.0 * delta * delta;
+  const double bound =
+      (kOrientErrorBound * (std::abs(left) + std::abs(right)) + coordinate_term) * kBoundSlack;
+  if (determinant > bound) return 1;
+  if (-determinant > bound) return -1;
+  return 0;
+}
 
 /// As `orient2d_sign_filtered`, for incircle.
-int incircle_sign_filtered(Point2 a, Point2 b, Point2 c, Point2 d, double coordinate_error);
+inline int incircle_sign_filtered(Point2 a, Point2 b, Point2 c, Point2 d,
+                                  double coordinate_error) {
+  const double adx = a.x - d.x, ady = a.y - d.y;
+  const double bdx = b.x - d.x, bdy = b.y - d.y;
+  const double cdx = c.x - d.x, cdy = c.y - d.y;
+  const double bdxcdy = bdx * cdy, cdxbdy = cdx * bdy;
+  const double cdxady = cdx * ady, adxcdy = adx * cdy;
+  const double adxbdy = adx * bdy, bdxady = bdx * ady;
+  const double alift = adx * adx + ady * ady;
+  const double blift = bdx * bdx + bdy * bdy;
+  const double clift = cdx * cdx + cdy * cdy;
+  const double determinant =
+      alift * (bdxcdy - cdxbdy) + blift * (cdxady - adxcdy) + clift * (adxbdy - bdxady);
+  const double permanent = (std::abs(bdxcdy) + std::abs(cdxbdy)) * alift +
+                           (std::abs(cdxady) + std::abs(adxcdy)) * blift +
+                           (std::abs(adxbdy) + std::abs(bdxady)) * clift;
+  const double delta = 2.0 * coordinate_error;
+  const double m = std::max(
+      std::max(std::max(std::abs(adx), std::abs(ady)), std::max(std::abs(bdx), std::abs(bdy))),
+      std::max(std::abs(cdx), std::abs(cdy)));
+  const double q = 4.0 * delta * m + 2.0 * delta * delta;
+  const double coordinate_term = 12.0 * m * m * q + 3.0 * q * q;
+  const double bound = (kIncircleErrorBound * permanent + coordinate_term) * kBoundSlack;
+  if (determinant > bound) return 1;
+  if (-determinant > bound) return -1;
+  return 0;
+}
 
 }  // namespace predicates
 }  // namespace shearcell

@@ -34,6 +34,7 @@ frame_interval = 0.1
 checkpoint_minutes = 100.0
 [analysis]
 snapshots = 4
+fit_from = 0.05
 )";
 
 struct BadInput {
@@ -154,8 +155,16 @@ TEST(Cli, RestartIsBitIdentical) {
   ASSERT_EQ(r.status, 0) << r.err;
   r = shearcell(split + " --resume", dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(summary_without_timing(dir / "straight" / "summary.json"),
-            summary_without_timing(dir / "split" / "summary.json"));
+  const auto sa = summary_without_timing(dir / "straight" / "summary.json");
+  const auto sb = summary_without_timing(dir / "split" / "summary.json");
+  ASSERT_EQ(sa.size(), sb.size());
+  for (const auto& [key, value] : sa) {
+    ASSERT_TRUE(sb.count(key)) << key;
+    // Bit for bit (NaN, for a figure the window is too short for, equals NaN).
+    EXPECT_TRUE(value == sb.at(key) || (std::isnan(value) && std::isnan(sb.at(key)))) << key;
+  }
+  EXPECT_TRUE(std::isfinite(sa.at("diffusivity")));
+  EXPECT_TRUE(std::isfinite(sa.at("vortex_size")));
   const auto a = run_contents(dir / "straight" / "run.h5");
   const auto b = run_contents(dir / "split" / "run.h5");
   ASSERT_EQ(a.size(), b.size());

@@ -1,9 +1,15 @@
 #pragma once
-// The analyses computed during the measured window: the MSD across the flow and the vortex
-// statistics, fed from the engine's state without saved frames. (Filled in with the analysis
-// modules of src/analysis.)
-#include <random>
+// The analyses of the measured window computed during the run, without saved frames: the MSD
+// across the flow (a sample about every contact duration) and the vortex statistics (Delaunay,
+// jammed triangles, g(r), l) at the snapshot strains. All state is checkpointed.
+#include <memory>
+#include <optional>
+#include <vector>
 
+#include "src/analysis/delaunay.h"
+#include "src/analysis/msd.h"
+#include "src/analysis/pair_correlation.h"
+#include "src/analysis/vortices.h"
 #include "src/engine/scene.h"
 #include "src/engine/simulation.h"
 #include "src/engine/state_archive.h"
@@ -12,25 +18,72 @@
 
 namespace shearcell {
 
+/// One snapshot's vortices into the running statistics (shared by the online and offline paths).
+class VortexAnalysis {
+ public:
+  VortexAnalysis(const SceneConfig& config, const LeesEdwardsBox& box_at_start);
+  void add(std::span<const double> x, std::span<const double> y, std::span<const double> vx,
+           std::span<const double> vy, const LeesEdwardsBox& box);
+  VortexStatistics statistics;
+  PairCorrelationAccumulator pair_correlation;
+
+ private:
+  PeriodicDelaunay delaunay_;
+  VortexDetector detector_;
+};
+
+/// Writes the MSD and vortex results (summary keys and /analysis arrays), for either path.
+void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* vortices, double shear_rate,
+                     const UserUnits& units, io::SummaryJson& summary, io::H5mdWriter& writer);
+
 class OnlineAnalysis {
  public:
-  OnlineAnalysis(const Scene& scene, const Simulation& sim) : scene_(scene) { (void)sim; }
-  void start(const Simulation& sim, std::mt19937_64& rng) {
-    (void)sim;
-    (void)rng;
-  }
-  void after_step(const Simulation& sim) { (void)sim; }
-  void report(io::SummaryJson& summary, io::H5mdWriter& writer) {
-    (void)summary;
-    (void)writer;
-  }
+  OnlineAnalysis(const Scene& scene, const Simulation& sim);
+  /// At the start of the measured window.
+  void start(const Simulation& sim);
+  /// After every step of the measured window.
+  void after_step(const Simulation& sim);
+  void report(io::SummaryJson& summary, io::H5mdWriter& writer) const;
+
   template <class A>
   void visit(A& a) {
-    (void)a;
+    a.integer("analysis/start_step", start_step_);
+    a.real("analysis/start_strain", start_strain_);
+    a.integer("analysis/next_snapshot", next_snapshot_);
+    a.reals("analysis/snapshot_strains", snapshot_strains_);
+    // g(r)'s range was set by the cell at the start of the window: rebuild it from there.
+    a.real("analysis/start_length", start_box_.length);
+    a.real("analysis/start_height", start_box_.height);
+    if constexpr (A::kLoading) {
+      if (vortices_) vortices_ = std::make_unique<VortexAnalysis>(scene_.config, start_box_);
+      const auto* data = a.data();
+      if (msd_) msd_->load(data->reals, data->integers, "analysis/msd/");
+      if (vortices_) {
+        vortices_->statistics.load(data->reals, data->integers, "analysis/vortices/");
+        vortices_->pair_correlation.load(data->reals, data->integers, "analysis/g/");
+      }
+    } else {
+      auto* data = a.data();
+      if (msd_) msd_->save(data->reals, data->integers, "analysis/msd/");
+      if (vortices_) {
+        vortices_->statistics.save(data->reals, data->integers, "analysis/vortices/");
+        vortices_->pair_correlation.save(data->reals, data->integers, "analysis/g/");
+      }
+    }
   }
 
  private:
+  void gather_by_id(const Simulation& sim);
   const Scene& scene_;
+  std::optional<MsdAccumulator> msd_;
+  std::unique_ptr<VortexAnalysis> vortices_;
+  std::int64_t start_step_ = 0;
+  double start_strain_ = 0;
+  LeesEdwardsBox start_box_;
+  std::int64_t next_snapshot_ = 0;
+  std::vector<double> snapshot_strains_;  ///< relative to the start of the window
+  std::vector<double> x_, y_, vx_, vy_, dy_;
+  AlignedVector<double> fvx_, fvy_, fw_;
 };
 
 }  // namespace shearcell

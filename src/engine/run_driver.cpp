@@ -12,6 +12,7 @@
 #include <numbers>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 
 #include "src/config/config_loader.h"
 #include "src/core/errors.h"
@@ -103,6 +104,7 @@ class RunDriver {
   void start_shear();
   void start_measure();
   void finish();
+  void measure_duties();
   void on_sample(const Sample& s);
   void after_step();
   void write_observable_row(const Sample& last);
@@ -138,7 +140,7 @@ class RunDriver {
   SampleSums measure_sums_;
   BlockAccumulator block_stress_xy_, block_stress_yy_, block_packing_, block_coordination_,
       block_fluctuation_sq_, block_kinetic_;
-  double next_frame_strain_ = 0;
+  double next_frame_offset_ = 0;  ///< strain since the start of the window of the next frame
   std::int64_t frames_written_ = 0;
   // Observable rows.
   SampleSums row_;
@@ -227,7 +229,7 @@ void RunDriver::visit(A& a) {
     a.integers(std::string("driver/blocks/") + block_names[k] + "/counts", counts);
     if constexpr (A::kLoading) blocks[k]->restore(sums, counts);
   }
-  a.real("driver/next_frame_strain", next_frame_strain_);
+  a.real("driver/next_frame_offset", next_frame_offset_);
   a.integer("driver/frames_written", frames_written_);
   row_.visit(a, "driver/row/");
   a.integer("driver/row_start_step", row_start_step_);
@@ -311,12 +313,25 @@ void RunDriver::start_measure() {
   measure_start_strain_ = sim_.strain;
   measure_start_time_ = sim_.time;
   measure_start_step_ = sim_.step;
-  next_frame_strain_ = sim_.strain;
+  next_frame_offset_ = 0.0;
   const SceneConfig& c = scene_.config;
   if (c.analysis.msd || c.analysis.vortices) {
     analysis_ = std::make_unique<OnlineAnalysis>(scene_, sim_);
-    analysis_->start(sim_, rng_);
+    analysis_->start(sim_);
   }
+  measure_duties();  // the window's first frame, MSD origin and any snapshot at strain 0
+}
+
+void RunDriver::measure_duties() {
+  const SceneConfig& c = scene_.config;
+  // Frame strains are the window's start plus repeated additions of the interval from 0, the same
+  // values snapshot_schedule.h forms, so snapshots chosen among frames coincide with them.
+  if (c.output.frame_interval && *c.output.frame_interval > 0 &&
+      sim_.strain >= measure_start_strain_ + next_frame_offset_) {
+    write_frame();
+    next_frame_offset_ += *c.output.frame_interval;
+  }
+  if (analysis_) analysis_->after_step(sim_);
 }
 
 void RunDriver::on_sample(const Sample& s) {
@@ -426,11 +441,7 @@ void RunDriver::after_step() {
       break;
     }
     case Phase::Measure: {
-      if (c.output.frame_interval && *c.output.frame_interval > 0 && sim_.strain >= next_frame_strain_) {
-        write_frame();
-        next_frame_strain_ += *c.output.frame_interval;
-      }
-      if (analysis_) analysis_->after_step(sim_);
+      measure_duties();
       if (sim_.strain >= measure_start_strain_ + c.run.measure_strain) finish();
       break;
     }
@@ -474,9 +485,17 @@ void RunDriver::load_checkpoint() {
                      "', the config gives '" + lb + "')");
   }
   sim_.grains.resize(static_cast<std::size_t>(scene_.grain_count), scene_.simulation.friction);
+  sim_.set_parameters(scene_.simulation);  // the analyses read the step while loading
   LoadingArchive a(data, path.string());
-  visit(a);
-  sim_.set_parameters(scene_.simulation);
+  try {
+    visit(a);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(path.string() + ": corrupted or foreign checkpoint (" + e.what() + ")");
+  }
+  if (sim_.grains.size() != static_cast<std::size_t>(scene_.grain_count))
+    throw InputError(path.string() + ": the checkpoint holds " + std::to_string(sim_.grains.size()) +
+                     " grains, the config " + std::to_string(scene_.grain_count));
+  sim_.set_parameters(scene_.simulation);  // again: the grain area comes from the loaded radii
   sim_.list.index_pairs(sim_.grains.size());
   std::map<std::string, std::int64_t> rows;
   for (const auto& [name, value] : data.integers)

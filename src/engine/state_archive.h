@@ -31,6 +31,8 @@ class SavingArchive {
     data_.integers[name].assign(v.begin(), v.end());
   }
   void text(const std::string& name, std::string& v) { data_.texts[name] = v; }
+  /// For modules with their own save(reals, integers, prefix).
+  io::CheckpointData* data() { return &data_; }
 
  private:
   io::CheckpointData& data_;
@@ -57,6 +59,8 @@ class LoadingArchive {
     for (std::size_t k = 0; k < stored.size(); ++k) v[k] = static_cast<typename Vector::value_type>(stored[k]);
   }
   void text(const std::string& name, std::string& v) { v = find(data_.texts, name); }
+  /// For modules with their own load(reals, integers, prefix).
+  const io::CheckpointData* data() const { return &data_; }
 
  private:
   template <class Map>

@@ -1,0 +1,110 @@
+#pragma once
+// Delaunay triangulations of grain centres: `Delaunay2D` for a plain planar point set and
+// `PeriodicDelaunay` for one frame of the Lees–Edwards cell. Both insert the points by Bowyer–Watson
+// in a Hilbert order with exact predicates (kernels/predicates.h) and keep every buffer from call to
+// call, so a frame after the first of a similar size allocates nothing.
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "kernels/lees_edwards.h"
+#include "kernels/predicates.h"
+#include "src/analysis/delaunay_core.h"
+#include "src/analysis/delaunay_spatial_sort.h"
+#include "src/analysis/periodic_triangulation.h"
+
+namespace shearcell {
+
+/// Delaunay triangulation of points in the plane. Cocircular ties are broken by a symbolic
+/// perturbation keyed on the input index, so degenerate sets (lattices, circles) still give one
+/// valid Delaunay triangulation. Collinear-only or fewer than three distinct points give none.
+class Delaunay2D {
+ public:
+  /// Triangulates the points (x[i], y[i]), which must be finite. A point equal to an earlier one
+  /// is left out (see `duplicates`).
+  void triangulate(std::span<const double> x, std::span<const double> y);
+
+  /// The finite triangles: indices into the input, counter-clockwise.
+  const std::vector<std::array<std::int32_t, 3>>& triangles() const { return triangles_; }
+  /// neighbors()[t][k]: the triangle across the edge opposite vertex k, -1 across the hull.
+  const std::vector<std::array<std::int32_t, 3>>& neighbors() const { return neighbors_; }
+  /// Pairs (left-out point, the earlier point it equals), input indices.
+  const std::vector<std::array<std::int32_t, 2>>& duplicates() const { return duplicates_; }
+
+ private:
+  delaunay_detail::HilbertGridSort sorter_;
+  delaunay_detail::TriangulationCore core_;
+  std::vector<Point2> input_;
+  std::vector<std::int32_t> order_;          // insertion position -> input index
+  std::vector<std::int32_t> compact_index_;  // core triangle -> index in triangles_, or -1
+  std::vector<std::array<std::int32_t, 3>> triangles_, neighbors_;
+  std::vector<std::array<std::int32_t, 2>> duplicates_;
+};
+
+/// One point of the extended (real + ghost) set: grain + i (L, 0) + j (offset, H).
+struct PeriodicImage {
+  std::int32_t grain;
+  std::int32_t i;
+  std::int32_t j;
+};
+
+/// Delaunay triangulation of one frame of the Lees–Edwards cell.
+///
+/// The grains are copied to the ghost images that fall within a margin m of the cell, the real and
+/// ghost points are triangulated together, and each periodic triangle is kept once: in the
+/// translate where its vertex of smallest (grain, j, i) is the real grain. The result is checked
+/// sound: every triangle with a real vertex must have its circumdisk inside the ghost region, which
+/// makes it a Delaunay triangle of the infinite periodic set; otherwise m grows and the frame is
+/// redone. Ghost coordinates that round (x + offset) do not make images inconsistent: predicates
+/// are exact on the exact images.
+class PeriodicDelaunay {
+ public:
+  /// Triangulates grains (x[g], y[g]), g < N, which must lie in [0, L] x [0, H] and be distinct.
+  /// The result has 2N triangles with vertices 0..N-1.
+  const PeriodicTriangulation& triangulate(std::span<const double> x, std::span<const double> y,
+                                           const LeesEdwardsBox& box);
+
+  const PeriodicTriangulation& result() const { return result_; }
+  /// The ghost margin the last frame was triangulated with.
+  double margin() const { return margin_used_; }
+  /// Triangulations the last frame took (1 unless the margin had to grow).
+  int attempts() const { return attempts_; }
+
+  /// The triangulated point set of the last frame: the N grains first, then the ghosts.
+  std::span<const Point2> extended_points() const { return extended_points_; }
+  /// For each extended point, which image of which grain it is.
+  std::span<const PeriodicImage> extended_images() const { return extended_images_; }
+  /// The kept triangles as extended-point indices, in the order of `result().triangles`.
+  std::span<const std::array<std::int32_t, 3>> extended_triangles() const {
+    return extended_triangles_;
+  }
+
+ private:
+  void build_extended_set(const LeesEdwardsBox& box, double margin);
+  double sound_extent(const LeesEdwardsBox& box);
+  void extract();
+  std::int32_t resolve_neighbor(std::int32_t t, int k) const;
+  template <class Matches>
+  std::int32_t find_around_grain(std::int32_t grain, const Matches& matches) const;
+
+  delaunay_detail::HilbertGridSort sorter_;
+  delaunay_detail::TriangulationCore core_;
+  std::vector<Point2> grains_;
+  std::vector<Point2> extended_points_;
+  std::vector<std::int64_t> extended_keys_;
+  std::vector<PeriodicImage> extended_images_;
+  std::vector<std::int32_t> order_;             // insertion position -> extended index
+  std::vector<std::int32_t> vertex_of_grain_;   // grain -> insertion position of its real point
+  std::vector<std::int32_t> triangle_of_grain_; // grain -> a triangle around its real point
+  std::vector<std::int32_t> kept_index_;        // core triangle -> index in the result, or -1
+  std::vector<std::int32_t> kept_;              // result index -> core triangle
+  std::vector<std::array<std::int32_t, 3>> extended_triangles_;
+  PeriodicTriangulation result_;
+  double coordinate_error_ = 0.0;
+  double next_margin_ = 0.0;
+  double margin_used_ = 0.0;
+  int attempts_ = 0;
+};
+
+}  // namespace shearcell

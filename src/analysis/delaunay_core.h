@@ -1,0 +1,181 @@
+#pragma once
+// Bowyer–Watson insertion shared by the planar (`Delaunay2D`) and periodic (`PeriodicDelaunay`)
+// triangulations. Internal to src/analysis.
+//
+// Triangles live in one flat array of 64-byte records, one cache line each: the coordinates of the
+// three vertices (counter-clockwise), and for each edge k (opposite vertex k) an edge handle 4 u + m
+// meaning "triangle u, where this edge is opposite u's vertex m", so crossing an edge needs no
+// search. Carrying the coordinates saves the walk and the cavity search a dependent load per
+// triangle, which is what their time goes to once the triangulation outgrows L1. The vertex indices
+// sit in a parallel array, read only when a triangle changes or a test is undecided.
+//
+// The convex hull is closed by triangles through one infinite vertex (index kInfinite, stored with
+// NaN coordinates so that every filter on it fails and the exact path sees it), so every triangle
+// has three neighbors and no bounding super-triangle distorts the hull.
+//
+// Ties: a point exactly on the circumcircle of a triangle is resolved by a symbolic perturbation of
+// the lifted points (z = x^2 + y^2 + eps_k, eps_k decreasing with the key k): the sign of a zero
+// in-circle determinant is that of the cofactor of the highest-key point whose cofactor is non-zero
+// (Edelsbrunner–Mücke, "Simulation of Simplicity", 1990). This is a regular triangulation with
+// infinitesimal weights, in general position, so every cavity is star-shaped around the new point
+// and the result is one Delaunay triangulation of the unperturbed points. Keys that are invariant
+// under the periodic translations make every image of a degenerate patch break its ties the same
+// way.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "kernels/predicates.h"
+
+namespace shearcell::delaunay_detail {
+
+inline constexpr std::int32_t kInfinite = -1;
+
+/// Exact predicates on points with exact double coordinates. The core applies the static filter
+/// (`bounds`) itself on the coordinates it carries; the slow paths run the dynamic filter, then the
+/// exact stage.
+struct PlanarGeometry {
+  const Point2* points;
+  predicates::StaticBounds bounds;  ///< for the extent of all points
+
+  int orient(std::int32_t a, std::int32_t b, std::int32_t c) const {
+    const double d = predicates::orient2d_determinant(points[a], points[b], points[c]);
+    if (d > bounds.orient) return 1;
+    if (d < -bounds.orient) return -1;
+    return orient_slow(a, b, c);
+  }
+  int orient_slow(std::int32_t a, std::int32_t b, std::int32_t c) const;
+  int incircle_slow(std::int32_t a, std::int32_t b, std::int32_t c, std::int32_t d) const;
+};
+
+/// Exact predicates on periodic images whose stored coordinates are rounded: the exact image of
+/// vertex v is grain + i (L, 0) + j (offset, H), with grain and (i, j) read from its key. The
+/// filters are widened by the rounding error; the exact stage works on the exact images.
+struct PeriodicGeometry {
+  const Point2* points;          ///< rounded coordinates, per vertex
+  const std::int64_t* keys;      ///< PeriodicKey encoding, per vertex
+  const Point2* grains;          ///< the real grains' exact coordinates
+  Point2 lattice_u, lattice_w;   ///< (L, 0) and (offset, H)
+  double coordinate_error;       ///< bound on |rounded - exact| over all vertices
+  predicates::StaticBounds bounds;  ///< for the extent of all points and coordinate_error
+
+  int orient(std::int32_t a, std::int32_t b, std::int32_t c) const {
+    const double d = predicates::orient2d_determinant(points[a], points[b], points[c]);
+    if (d > bounds.orient) return 1;
+    if (d < -bounds.orient) return -1;
+    return orient_slow(a, b, c);
+  }
+  int orient_slow(std::int32_t a, std::int32_t b, std::int32_t c) const;
+  int incircle_slow(std::int32_t a, std::int32_t b, std::int32_t c, std::int32_t d) const;
+  predicates::SumPoint exact(std::int32_t v) const;
+};
+
+/// Key of a periodic image: grain in the high bits, then j and i biased by kImageBias. Ordering by
+/// key is ordering by (grain, j, i), and a translation by (di, dj) adds the same amount to every
+/// key, so comparisons between images of distinct grains are translation invariant.
+struct PeriodicKey {
+  static constexpr int kImageBits = 10;
+  static constexpr std::int64_t kImageBias = 1 << (kImageBits - 1);
+  static constexpr std::int64_t kImageMask = (1 << kImageBits) - 1;
+  static constexpr std::int64_t make(std::int32_t grain, int i, int j) {
+    return (static_cast<std::int64_t>(grain) << (2 * kImageBits)) |
+           ((j + kImageBias) << kImageBits) | (i + kImageBias);
+  }
+  static constexpr std::int32_t grain(std::int64_t key) {
+    return static_cast<std::int32_t>(key >> (2 * kImageBits));
+  }
+  static constexpr int i(std::int64_t key) {
+    return static_cast<int>((key & kImageMask) - kImageBias);
+  }
+  static constexpr int j(std::int64_t key) {
+    return static_cast<int>(((key >> kImageBits) & kImageMask) - kImageBias);
+  }
+  /// The amount added to a key by the translation that brings image (i, j) to (0, 0).
+  static constexpr std::int64_t shift_to_real(std::int64_t key) {
+    return -((static_cast<std::int64_t>(j(key)) << kImageBits) + i(key));
+  }
+  static constexpr bool is_real(std::int64_t key) { return i(key) == 0 && j(key) == 0; }
+  static constexpr int kMaxImage = static_cast<int>(kImageBias) - 1;
+};
+
+/// Grows a vector's capacity with headroom, so later frames of similar size never reallocate.
+template <class T>
+void reserve_with_headroom(std::vector<T>& v, std::size_t needed) {
+  if (v.capacity() < needed) v.reserve(needed + needed / 4 + 16);
+}
+
+class TriangulationCore {
+ public:
+  /// Point coordinates, in insertion order (the caller sorts them spatially).
+  std::vector<Point2> points;
+  /// Symbolic-perturbation priority of each point; distinct for distinct points.
+  std::vector<std::int64_t> keys;
+  /// Points not inserted because they coincide with an earlier point: (point, existing vertex).
+  std::vector<std::int32_t> duplicates, duplicate_of;
+
+  /// Triangulates points[0..n) in order; resets the previous result but keeps every buffer.
+  template <class Geometry>
+  void triangulate(const Geometry& geometry);
+
+  std::size_t triangle_count() const { return triangle_count_; }
+  /// Vertex k of triangle t (counter-clockwise), or kInfinite.
+  std::int32_t vertex(std::int32_t t, int k) const { return vertices_[t].index[k]; }
+  /// The triangle across the edge opposite vertex k of triangle t.
+  std::int32_t neighbor(std::int32_t t, int k) const { return triangles_[t].across[k] >> 2; }
+  bool is_infinite(std::int32_t t) const {
+    const TriangleVertices& v = vertices_[t];
+    return (v.index[0] | v.index[1] | v.index[2]) < 0;
+  }
+
+ private:
+  struct alignas(64) Triangle {
+    Point2 corner[3];         // vertex coordinates; NaN for the infinite vertex
+    std::int32_t across[3];   // edge handles, see above
+    std::uint32_t mark;       // == the current stamp while in the cavity being built
+  };
+  static_assert(sizeof(Triangle) == 64);
+  struct TriangleVertices {
+    std::int32_t index[3];
+  };
+
+  struct BoundaryEdge {
+    Point2 corner_a, corner_b;
+    std::int32_t a, b;     // the edge a -> b, counter-clockwise around the cavity
+    std::int32_t outside;  // handle of the edge in the triangle beyond it, which stays
+  };
+
+  template <class Geometry>
+  bool start(const Geometry& geometry);
+  template <class Geometry>
+  void insert(const Geometry& geometry, std::int32_t p);
+  template <class Geometry>
+  std::int32_t locate(const Geometry& geometry, std::int32_t p, std::int32_t& duplicate);
+  template <class Geometry>
+  bool in_conflict(const Geometry& geometry, const Triangle* triangles, std::int32_t t, Point2 q,
+                   std::int32_t p) const;
+  template <class T>
+  static void grow_scratch(std::vector<T>& scratch);
+  template <class Geometry>
+  bool undecided_conflict(const Geometry& geometry, std::int32_t t, std::int32_t p) const;
+  template <class Geometry>
+  int tie_break(const Geometry& geometry, std::int32_t a, std::int32_t b, std::int32_t c,
+                std::int32_t d) const;
+  std::uint32_t next_random() {
+    random_state_ ^= random_state_ << 13;
+    random_state_ ^= random_state_ >> 17;
+    random_state_ ^= random_state_ << 5;
+    return random_state_;
+  }
+
+  std::vector<Triangle> triangles_;          // [0, triangle_count_) in use
+  std::vector<TriangleVertices> vertices_;  // parallel to triangles_
+  std::size_t triangle_count_ = 0;
+  std::vector<std::int32_t> cavity_;      // scratch, used up to a count kept in insert()
+  std::vector<BoundaryEdge> boundary_;  // scratch, likewise
+  std::vector<std::int32_t> edge_starting_at_;  // per vertex (+1, slot 0 for infinity): new triangle
+  std::uint32_t stamp_ = 0;
+  std::uint32_t random_state_ = 0x9e3779b9u;
+  std::int32_t last_triangle_ = 0;
+};
+
+}  // namespace shearcell::delaunay_detail

@@ -1,0 +1,393 @@
+#include "src/analysis/pair_correlation.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace shearcell {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Pairs whose bin indices are computed in one vectorised pass before the histogram pass; small
+// enough for the index buffer to stay in L1.
+constexpr std::size_t kTile = 256;
+// Interleaved histogram copies: consecutive pairs of a spatially sorted packing often share a
+// bin, and a single copy would serialise on the store-to-load latency of that counter.
+constexpr std::size_t kCopies = 4;
+// Bits of a double whose halved exponent approximates 1/sqrt (the classic reciprocal square root
+// estimate for binary64, constant of Lomont / Robertson; relative error below 3.5 %).
+constexpr std::int64_t kReciprocalSqrtMagic = 0x5FE6EB50C7B537A9;
+
+// Bin b of a squared distance: (b w)^2 <= r2 < ((b + 1) w)^2, evaluated in double arithmetic.
+// r comes from the reciprocal square root estimate refined by three Newton steps (relative error
+// ~1e-10, multiplies only) rather than std::sqrt, whose errno semantics (GCC's default
+// -fmath-errno) keep the pair loop scalar; the estimate can land one bin off next to an edge, and
+// the two exact comparisons put it right.
+inline std::int32_t bin_of_squared_distance(double r2, double bin_width, double inverse_width) {
+  const double r2_floor = std::max(r2, 1e-200);  // keeps the estimate finite at r2 = 0
+  double inverse_r =
+      std::bit_cast<double>(kReciprocalSqrtMagic - (std::bit_cast<std::int64_t>(r2_floor) >> 1));
+  inverse_r *= 1.5 - 0.5 * r2_floor * inverse_r * inverse_r;
+  inverse_r *= 1.5 - 0.5 * r2_floor * inverse_r * inverse_r;
+  inverse_r *= 1.5 - 0.5 * r2_floor * inverse_r * inverse_r;
+  std::int32_t bin = static_cast<std::int32_t>(r2 * inverse_r * inverse_width);
+  const double lower = bin * bin_width;
+  const double upper = (bin + 1) * bin_width;
+  bin = r2 >= upper * upper ? bin + 1 : bin;
+  bin = r2 < lower * lower ? bin - 1 : bin;
+  return bin;
+}
+
+struct Binning {
+  double cutoff_squared;  ///< pairs count when r2 < this
+  double bin_width;
+  double inverse_width;
+  std::int32_t last_bin;
+  std::int32_t outside;  ///< histogram slot of the pairs not counted
+};
+
+// Pairs (i, j) for j in (i, n): histogram slot 2 b + same, where same = 1 when the two grains share
+// their primary vortex label. Slots of kCopies interleaved copies, `stride` apart.
+void count_row(const LeesEdwardsBox& box, const double* x, const double* y,
+               const std::int32_t* primary, std::size_t i, std::size_t n, const Binning& binning,
+               std::int64_t* histogram, std::size_t stride, std::int32_t* index) {
+  // Local copies: provably unaliased by the index stores, so they stay in registers and the pair
+  // loop vectorises.
+  const LeesEdwardsBox cell = box;
+  const double cutoff_squared = binning.cutoff_squared;
+  const double bin_width = binning.bin_width;
+  const double inverse_width = binning.inverse_width;
+  const std::int32_t last_bin = binning.last_bin;
+  const std::int32_t outside = binning.outside;
+  const double xi = x[i];
+  const double yi = y[i];
+  const std::int32_t label_i = primary[i];
+  const std::int32_t in_vortex_i = label_i >= 0 ? 1 : 0;
+  for (std::size_t tile_begin = i + 1; tile_begin < n; tile_begin += kTile) {
+    const std::size_t count = std::min(kTile, n - tile_begin);
+    const double* __restrict xj = x + tile_begin;
+    const double* __restrict yj = y + tile_begin;
+    const std::int32_t* __restrict label_j = primary + tile_begin;
+    std::int32_t* __restrict slot = index;
+    for (std::size_t j = 0; j < count; ++j) {
+      const PairSeparation s = separation(cell, xi, yi, xj[j], yj[j]);
+      const double r2 = s.dx * s.dx + s.dy * s.dy;
+      const std::int32_t bin =
+          std::min(bin_of_squared_distance(r2, bin_width, inverse_width), last_bin);
+      const std::int32_t same = in_vortex_i & (label_j[j] == label_i ? 1 : 0);
+      slot[j] = r2 < cutoff_squared ? 2 * bin + same : outside;
+    }
+    std::size_t j = 0;
+    for (; j + kCopies <= count; j += kCopies) {
+      for (std::size_t copy = 0; copy < kCopies; ++copy)
+        ++histogram[copy * stride + slot[j + copy]];
+    }
+    for (; j < count; ++j) ++histogram[slot[j]];
+  }
+}
+
+const std::vector<std::int64_t>& find_ints(
+    const std::map<std::string, std::vector<std::int64_t>>& ints, const std::string& key) {
+  const auto it = ints.find(key);
+  if (it == ints.end()) throw std::invalid_argument("g(r) checkpoint: missing array " + key);
+  return it->second;
+}
+
+}  // namespace
+
+PairCorrelationAccumulator::PairCorrelationAccumulator(const PairCorrelationOptions& options)
+    : options_(options) {
+  if (!(options.bin_width > 0.0) || !(options.r_max > 0.0) || options.blocks < 1 ||
+      options.expected_snapshots < 1) {
+    throw std::invalid_argument(
+        "g(r): r_max, bin_width, blocks and expected_snapshots must be > 0");
+  }
+  // A hair of tolerance so that r_max = 60 with w = 0.1 gives 600 bins despite 60 / 0.1 rounding.
+  const double bins = std::floor(options.r_max / options.bin_width + 1e-9);
+  // The bin estimate is refined to ~1e-10 relative, far inside one bin for up to 1e7 bins.
+  if (!(bins >= 1.0) || bins > 1e7) {
+    throw std::invalid_argument("g(r): r_max / bin_width must give between 1 and 1e7 bins");
+  }
+  bins_ = static_cast<std::int32_t>(bins);
+  const auto blocks = static_cast<std::size_t>(options.blocks);
+  block_snapshots_.assign(blocks, 0);
+  block_all_.assign(blocks * bins_, 0);
+  block_same_.assign(blocks * bins_, 0);
+  block_self_all_.assign(blocks, 0);
+  block_self_same_.assign(blocks, 0);
+}
+
+void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::span<const double> y,
+                                              const LeesEdwardsBox& box,
+                                              const VortexSets& vortices) {
+  const std::size_t n = x.size();
+  if (y.size() != n) throw std::invalid_argument("g(r): x and y differ in length");
+  const auto grains = static_cast<std::int32_t>(n);
+
+  // Each grain's vortices (ascending labels) as compressed rows; its primary label is the first.
+  grain_vortex_offsets_.assign(n + 1, 0);
+  const std::size_t vortex_count = vortices.count();
+  for (std::size_t v = 0; v < vortex_count; ++v) {
+    if (vortices.offsets[v] < 0 || vortices.offsets[v + 1] < vortices.offsets[v] ||
+        static_cast<std::size_t>(vortices.offsets[v + 1]) > vortices.grains.size()) {
+      throw std::invalid_argument("g(r): vortex offsets are not a valid compressed-row index");
+    }
+    for (const std::int32_t grain : vortices.vortex(v)) {
+      if (grain < 0 || grain >= grains) {
+        throw std::invalid_argument("g(r): vortex " + std::to_string(v) + " holds grain " +
+                                    std::to_string(grain) + " of " + std::to_string(n));
+      }
+      ++grain_vortex_offsets_[grain + 1];
+    }
+  }
+  std::partial_sum(grain_vortex_offsets_.begin(), grain_vortex_offsets_.end(),
+                   grain_vortex_offsets_.begin());
+  // Memberships vary from snapshot to snapshot; reserving three per grain (most grains are in at
+  // most one vortex) keeps later snapshots from reallocating.
+  grain_vortices_.reserve(std::max<std::size_t>(3 * n, grain_vortex_offsets_[n]));
+  grain_vortices_.resize(grain_vortex_offsets_[n]);
+  stamp_.assign(grain_vortex_offsets_.begin(), grain_vortex_offsets_.end() - 1);  // fill cursor
+  for (std::size_t v = 0; v < vortex_count; ++v) {
+    for (const std::int32_t grain : vortices.vortex(v)) {
+      grain_vortices_[stamp_[grain]++] = static_cast<std::int32_t>(v);
+    }
+  }
+  primary_label_.resize(n);
+  std::int64_t grains_in_vortices = 0;
+  for (std::size_t g = 0; g < n; ++g) {
+    const bool member = grain_vortex_offsets_[g + 1] > grain_vortex_offsets_[g];
+    primary_label_[g] = member ? grain_vortices_[grain_vortex_offsets_[g]] : -1;
+    grains_in_vortices += member ? 1 : 0;
+  }
+
+  Binning binning;
+  binning.bin_width = options_.bin_width;
+  binning.inverse_width = 1.0 / options_.bin_width;
+  binning.last_bin = bins_ - 1;
+  binning.outside = 2 * bins_;
+  // The last edge written as the bin edges are, so that r2 < cutoff puts every pair in a bin.
+  const double last_edge = bins_ * options_.bin_width;
+  const double half_side = 0.5 * std::min(box.length, box.height);
+  binning.cutoff_squared = half_side < last_edge ? half_side * half_side : last_edge * last_edge;
+
+  const auto block = static_cast<std::size_t>(std::min<std::int64_t>(
+      options_.blocks - 1, snapshots_ * options_.blocks / options_.expected_snapshots));
+  std::int64_t* block_all = block_all_.data() + block * bins_;
+  std::int64_t* block_same = block_same_.data() + block * bins_;
+
+  // All pairs, by primary label: exact except for pairs whose common vortex is not the primary one
+  // of both grains, fixed below.
+  int threads = 1;
+#ifdef _OPENMP
+  threads = std::max(1, omp_get_max_threads());
+#endif
+  // Padded to a cache line, so that threads never write into one another's line.
+  const std::size_t stride = (static_cast<std::size_t>(2 * bins_ + 1) + 7) / 8 * 8;
+  // Zeroed here, not by each thread: a team may run with fewer threads (the `if` below) and the
+  // merge reads every slot.
+  thread_histograms_.assign(static_cast<std::size_t>(threads) * kCopies * stride, 0);
+  const double* xs = x.data();
+  const double* ys = y.data();
+  const std::int32_t* primary = primary_label_.data();
+  // A few hundred grains are done faster than a thread team wakes up.
+#pragma omp parallel num_threads(threads) if (n >= 512)
+  {
+    int thread = 0;
+#ifdef _OPENMP
+    thread = omp_get_thread_num();
+#endif
+    std::int64_t* histogram = thread_histograms_.data() + thread * kCopies * stride;
+    alignas(64) std::int32_t index[kTile];
+    // Row i holds n - 1 - i pairs: dynamic scheduling evens out the triangle.
+#pragma omp for schedule(dynamic, 16)
+    for (std::size_t i = 0; i < n; ++i) {
+      count_row(box, xs, ys, primary, i, n, binning, histogram, stride, index);
+    }
+  }
+  for (int thread = 0; thread < threads; ++thread) {
+    for (std::size_t copy = 0; copy < kCopies; ++copy) {
+      const std::int64_t* histogram =
+          thread_histograms_.data() + (thread * kCopies + copy) * stride;
+      for (std::int32_t b = 0; b < bins_; ++b) {
+        block_all[b] += histogram[2 * b] + histogram[2 * b + 1];
+        block_same[b] += histogram[2 * b + 1];
+      }
+    }
+  }
+
+  // Grains in several vortices: their pairs with a grain of a common but non-primary vortex were
+  // counted as "different". Each such unordered pair is added once, from its grain in several
+  // vortices (from the smaller index when both are).
+  stamp_.assign(n, -1);
+  for (std::int32_t a = 0; a < grains; ++a) {
+    const std::int32_t first = grain_vortex_offsets_[a];
+    const std::int32_t last = grain_vortex_offsets_[a + 1];
+    if (last - first < 2) continue;
+    for (std::int32_t m = first; m < last; ++m) {
+      for (const std::int32_t j : vortices.vortex(grain_vortices_[m])) {
+        if (j == a || stamp_[j] == a) continue;
+        stamp_[j] = a;
+        const bool j_in_several = grain_vortex_offsets_[j + 1] - grain_vortex_offsets_[j] >= 2;
+        if (j_in_several && j < a) continue;
+        if (primary_label_[j] == primary_label_[a]) continue;  // already counted as same
+        const PairSeparation s = separation(box, x[a], y[a], x[j], y[j]);
+        const double r2 = s.dx * s.dx + s.dy * s.dy;
+        if (!(r2 < binning.cutoff_squared)) continue;
+        ++block_same[std::min(bin_of_squared_distance(r2, binning.bin_width, binning.inverse_width),
+                              binning.last_bin)];
+      }
+    }
+  }
+
+  if (options_.self_pairs) {
+    block_self_all_[block] += static_cast<std::int64_t>(n);
+    block_self_same_[block] += grains_in_vortices;
+  }
+  ++block_snapshots_[block];
+  ++snapshots_;
+}
+
+void PairCorrelationAccumulator::summarise(std::size_t first, std::size_t last,
+                                           std::vector<std::int64_t>& all,
+                                           std::vector<std::int64_t>& same, std::int64_t& self_all,
+                                           std::int64_t& self_same) const {
+  all.assign(bins_, 0);
+  same.assign(bins_, 0);
+  self_all = 0;
+  self_same = 0;
+  for (std::size_t block = first; block < last; ++block) {
+    for (std::int32_t b = 0; b < bins_; ++b) {
+      all[b] += block_all_[block * bins_ + b];
+      same[b] += block_same_[block * bins_ + b];
+    }
+    self_all += block_self_all_[block];
+    self_same += block_self_same_[block];
+  }
+}
+
+double PairCorrelationAccumulator::size_of(const std::vector<std::int64_t>& all,
+                                           const std::vector<std::int64_t>& same,
+                                           std::int64_t self_all, std::int64_t self_same) const {
+  std::vector<double> centre(bins_), g(bins_);
+  for (std::int32_t b = 0; b < bins_; ++b) {
+    centre[b] = (b + 0.5) * options_.bin_width;
+    g[b] = all[b] > 0 ? static_cast<double>(same[b]) / static_cast<double>(all[b]) : 0.0;
+  }
+  const double self_g =
+      self_all > 0 ? static_cast<double>(self_same) / static_cast<double>(self_all) : 0.0;
+  return vortex_size(centre, g, self_g);
+}
+
+PairCorrelationResult PairCorrelationAccumulator::result() const {
+  PairCorrelationResult out;
+  out.snapshots = snapshots_;
+  summarise(0, block_snapshots_.size(), out.all_pairs, out.same_pairs, out.self_all, out.self_same);
+  out.bin_centre.resize(bins_);
+  out.g.resize(bins_);
+  for (std::int32_t b = 0; b < bins_; ++b) {
+    out.bin_centre[b] = (b + 0.5) * options_.bin_width;
+    out.g[b] = out.all_pairs[b] > 0
+                   ? static_cast<double>(out.same_pairs[b]) / static_cast<double>(out.all_pairs[b])
+                   : 0.0;
+  }
+  out.self_g = out.self_all > 0
+                   ? static_cast<double>(out.self_same) / static_cast<double>(out.self_all)
+                   : 0.0;
+  out.vortex_size = vortex_size(out.bin_centre, out.g, out.self_g);
+
+  std::vector<std::int64_t> all, same;
+  std::int64_t self_all = 0, self_same = 0;
+  double sum = 0.0;
+  std::size_t used = 0;
+  for (std::size_t block = 0; block < block_snapshots_.size(); ++block) {
+    double block_size = kNaN;
+    if (block_snapshots_[block] > 0) {
+      summarise(block, block + 1, all, same, self_all, self_same);
+      block_size = size_of(all, same, self_all, self_same);
+    }
+    out.block_vortex_size.push_back(block_size);
+    if (std::isfinite(block_size)) {
+      sum += block_size;
+      ++used;
+    }
+  }
+  if (used >= 2) {
+    const double mean = sum / static_cast<double>(used);
+    double squares = 0.0;
+    for (const double l : out.block_vortex_size) {
+      if (std::isfinite(l)) squares += (l - mean) * (l - mean);
+    }
+    out.vortex_size_err =
+        std::sqrt(squares / static_cast<double>(used - 1)) / std::sqrt(static_cast<double>(used));
+  } else {
+    out.vortex_size_err = kNaN;
+  }
+  return out;
+}
+
+double PairCorrelationAccumulator::vortex_size(std::span<const double> bin_centre,
+                                               std::span<const double> g, double self_g) {
+  constexpr double kDiameter = 1.0;  // the mean diameter: the unit of length
+  double weighted = kDiameter * self_g;
+  double total = self_g;
+  for (std::size_t b = 0; b < std::min(bin_centre.size(), g.size()); ++b) {
+    weighted += (bin_centre[b] + kDiameter) * g[b];
+    total += g[b];
+  }
+  return total > 0.0 ? weighted / total : kNaN;
+}
+
+void PairCorrelationAccumulator::save(std::map<std::string, std::vector<double>>& reals,
+                                      std::map<std::string, std::vector<std::int64_t>>& ints,
+                                      const std::string& prefix) const {
+  ints[prefix + "layout"] = {bins_, options_.blocks, options_.expected_snapshots,
+                             options_.self_pairs ? 1 : 0};
+  ints[prefix + "snapshots"] = {snapshots_};
+  ints[prefix + "block_snapshots"] = block_snapshots_;
+  ints[prefix + "all_pairs"] = block_all_;
+  ints[prefix + "same_pairs"] = block_same_;
+  ints[prefix + "self_all"] = block_self_all_;
+  ints[prefix + "self_same"] = block_self_same_;
+  reals[prefix + "bin_width"] = {options_.bin_width};
+}
+
+void PairCorrelationAccumulator::load(const std::map<std::string, std::vector<double>>& reals,
+                                      const std::map<std::string, std::vector<std::int64_t>>& ints,
+                                      const std::string& prefix) {
+  const std::vector<std::int64_t> layout = {bins_, options_.blocks, options_.expected_snapshots,
+                                            options_.self_pairs ? 1 : 0};
+  const auto width = reals.find(prefix + "bin_width");
+  if (find_ints(ints, prefix + "layout") != layout || width == reals.end() ||
+      width->second.size() != 1 || width->second[0] != options_.bin_width) {
+    throw std::invalid_argument(
+        "g(r) checkpoint: bins, blocks, snapshots or self_pairs differ "
+        "from this run's");
+  }
+  const std::vector<std::int64_t>& snapshots = find_ints(ints, prefix + "snapshots");
+  const std::vector<std::int64_t>& block_snapshots = find_ints(ints, prefix + "block_snapshots");
+  const std::vector<std::int64_t>& all = find_ints(ints, prefix + "all_pairs");
+  const std::vector<std::int64_t>& same = find_ints(ints, prefix + "same_pairs");
+  const std::vector<std::int64_t>& self_all = find_ints(ints, prefix + "self_all");
+  const std::vector<std::int64_t>& self_same = find_ints(ints, prefix + "self_same");
+  if (snapshots.size() != 1 || block_snapshots.size() != block_snapshots_.size() ||
+      all.size() != block_all_.size() || same.size() != block_same_.size() ||
+      self_all.size() != block_self_all_.size() || self_same.size() != block_self_same_.size()) {
+    throw std::invalid_argument("g(r) checkpoint: array sizes inconsistent with the layout");
+  }
+  snapshots_ = snapshots[0];
+  block_snapshots_ = block_snapshots;
+  block_all_ = all;
+  block_same_ = same;
+  block_self_all_ = self_all;
+  block_self_same_ = self_same;
+}
+
+}  // namespace shearcell

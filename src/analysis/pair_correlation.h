@@ -1,0 +1,111 @@
+#pragma once
+// g(r): the probability that two grains a distance r apart belong to the same vortex, and the mean
+// vortex size l = sum_r (r + d) g(r) / sum_r g(r) (Kharel & Rognon), accumulated over snapshots
+// with exact integer pair counts.
+//
+// Conventions (units: d = 1):
+// - Distances are minimum-image, from the Lees–Edwards `separation`. Each unordered pair of
+//   distinct grains counts once. Bin b (b = 0 .. bins-1, bins = floor(r_max / bin_width)) holds the
+//   pairs with (b w)^2 <= r^2 < ((b + 1) w)^2, evaluated in double arithmetic on r^2 = dx^2 + dy^2;
+//   its centre is (b + 1/2) w. Pairs beyond the last bin, or at r >= half the smaller cell side of
+//   that snapshot (where the minimum image stops being unique), are not counted.
+// - "Same vortex": some vortex holds both grains (vortices touching at a grain share it).
+// - Self pairs (option, default on): a separate r = 0 bin counts each grain with itself, all = 1
+//   per grain, same = 1 if the grain is in a vortex; it enters l with r = 0, i.e. weight (0 + d).
+// - g = same / all per bin, 0 for a bin with no pairs. l is NaN when sum g = 0 (no vortex seen).
+// - Standard error of l: snapshot k falls in block min(B - 1, k B / expected_snapshots) of B
+//   (10) contiguous blocks; l_b from each non-empty block's own g; SE = std(l_b, ddof = 1) /
+//   sqrt(#blocks used); NaN with fewer than two usable blocks.
+// - Cost: O(N^2 / 2) pairs per snapshot, OpenMP over rows i with per-thread histograms; counts are
+//   integers, so results are identical for every thread count and schedule.
+#include <cstdint>
+#include <map>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "kernels/lees_edwards.h"
+#include "src/analysis/vortices.h"
+
+namespace shearcell {
+
+struct PairCorrelationOptions {
+  double r_max = 0.0;                     ///< largest distance binned, in d (half the smaller side)
+  double bin_width = 0.1;                 ///< in d
+  bool self_pairs = true;                 ///< count the r = 0 self bin
+  std::int64_t expected_snapshots = 100;  ///< sets the snapshot blocks of the standard error
+  std::int64_t blocks = 10;
+};
+
+struct PairCorrelationResult {
+  std::vector<double> bin_centre;        ///< r, in d
+  std::vector<double> g;                 ///< same / all (0 where all = 0)
+  std::vector<std::int64_t> all_pairs;   ///< pairs counted per bin, summed over snapshots
+  std::vector<std::int64_t> same_pairs;  ///< of which in a common vortex
+  std::int64_t self_all = 0;             ///< self bin (0 when self pairs are off)
+  std::int64_t self_same = 0;
+  double self_g = 0.0;
+  double vortex_size = 0.0;               ///< l, in d
+  double vortex_size_err = 0.0;           ///< block standard error of l
+  std::vector<double> block_vortex_size;  ///< l_b per block (NaN for an empty block)
+  std::int64_t snapshots = 0;
+};
+
+class PairCorrelationAccumulator {
+ public:
+  /// std::invalid_argument for non-positive widths or counts, or fewer than one bin.
+  explicit PairCorrelationAccumulator(const PairCorrelationOptions& options);
+
+  /// Adds one snapshot: positions by grain index in the cell, vortices as grain sets over the same
+  /// indices (VortexDetector::vortex_sets()).
+  void add_snapshot(std::span<const double> x, std::span<const double> y, const LeesEdwardsBox& box,
+                    const VortexSets& vortices);
+
+  std::int64_t snapshots() const { return snapshots_; }
+  std::size_t bin_count() const { return static_cast<std::size_t>(bins_); }
+  const PairCorrelationOptions& options() const { return options_; }
+
+  PairCorrelationResult result() const;
+
+  /// l = (sum_b (r_b + d) g_b + d self_g) / (sum_b g_b + self_g), d = 1; pass self_g = 0 to leave
+  /// the self bin out. NaN when the denominator is 0.
+  static double vortex_size(std::span<const double> bin_centre, std::span<const double> g,
+                            double self_g);
+
+  void save(std::map<std::string, std::vector<double>>& reals,
+            std::map<std::string, std::vector<std::int64_t>>& ints,
+            const std::string& prefix) const;
+  /// Restores a state written by save() from an accumulator built with the same options;
+  /// std::invalid_argument when keys are missing or the layout differs.
+  void load(const std::map<std::string, std::vector<double>>& reals,
+            const std::map<std::string, std::vector<std::int64_t>>& ints,
+            const std::string& prefix);
+
+ private:
+  /// g and l of the summed histograms of blocks [first, last).
+  void summarise(std::size_t first, std::size_t last, std::vector<std::int64_t>& all,
+                 std::vector<std::int64_t>& same, std::int64_t& self_all,
+                 std::int64_t& self_same) const;
+  double size_of(const std::vector<std::int64_t>& all, const std::vector<std::int64_t>& same,
+                 std::int64_t self_all, std::int64_t self_same) const;
+
+  PairCorrelationOptions options_;
+  std::int32_t bins_;
+
+  // State (checkpointed): per block, per bin.
+  std::int64_t snapshots_ = 0;
+  std::vector<std::int64_t> block_snapshots_;
+  std::vector<std::int64_t> block_all_;  ///< [block * bins + bin]
+  std::vector<std::int64_t> block_same_;
+  std::vector<std::int64_t> block_self_all_;
+  std::vector<std::int64_t> block_self_same_;
+
+  // Scratch reused every snapshot.
+  std::vector<std::int32_t> primary_label_;  ///< per grain: smallest vortex holding it, or -1
+  std::vector<std::int32_t> grain_vortex_offsets_;  ///< per grain: its vortices (CSR)
+  std::vector<std::int32_t> grain_vortices_;
+  std::vector<std::int32_t> stamp_;
+  std::vector<std::int64_t> thread_histograms_;
+};
+
+}  // namespace shearcell

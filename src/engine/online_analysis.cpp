@@ -1,0 +1,174 @@
+#include "src/engine/online_analysis.h"
+
+#include <cmath>
+
+#include "src/engine/snapshot_schedule.h"
+
+namespace shearcell {
+namespace {
+
+PairCorrelationOptions pair_options(const SceneConfig& c, const LeesEdwardsBox& box) {
+  PairCorrelationOptions o;
+  // Minimum images are unique below half the smaller side; the servo may shrink H a little.
+  o.r_max = 0.49 * std::min(box.length, box.height);
+  o.bin_width = c.analysis.bin_width;
+  o.self_pairs = c.analysis.self_pairs;
+  o.expected_snapshots = c.analysis.snapshots;
+  return o;
+}
+
+}  // namespace
+
+VortexAnalysis::VortexAnalysis(const SceneConfig& config, const LeesEdwardsBox& box_at_start)
+    : pair_correlation(pair_options(config, box_at_start)) {}
+
+void VortexAnalysis::add(std::span<const double> x, std::span<const double> y, std::span<const double> vx,
+                         std::span<const double> vy, const LeesEdwardsBox& box) {
+  const PeriodicTriangulation& t = delaunay_.triangulate(x, y, box);
+  detector_.detect(x, y, vx, vy, box, t);
+  statistics.add(detector_);
+  pair_correlation.add_snapshot(x, y, box, detector_.vortex_sets());
+}
+
+OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim) : scene_(scene) {
+  const SceneConfig& c = scene.config;
+  const std::size_t n = sim.grains.size();
+  if (c.analysis.msd) {
+    MsdOptions o;
+    o.sample_interval = static_cast<double>(scene.msd_steps) * sim.parameters().dt;
+    o.window_length = c.run.measure_strain / scene.shear_rate;
+    o.shear_rate = scene.shear_rate;
+    o.fit_from = c.analysis.fit_from;
+    msd_.emplace(n, o);
+  }
+  start_box_ = sim.box;
+  if (c.analysis.vortices) vortices_ = std::make_unique<VortexAnalysis>(c, start_box_);
+}
+
+void OnlineAnalysis::start(const Simulation& sim) {
+  const SceneConfig& c = scene_.config;
+  start_step_ = sim.step;
+  start_strain_ = sim.strain;
+  next_snapshot_ = 0;
+  const auto seed = static_cast<std::uint64_t>(c.run.seed);
+  if (c.output.frame_interval && *c.output.frame_interval > 0) {
+    const auto frames = frame_strains(c.run.measure_strain, *c.output.frame_interval);
+    snapshot_strains_.clear();
+    for (std::int64_t k : choose_snapshots(static_cast<std::int64_t>(frames.size()), c.analysis.snapshots, seed))
+      snapshot_strains_.push_back(frames[k]);
+  } else {
+    snapshot_strains_ = random_snapshot_strains(c.run.measure_strain, c.analysis.snapshots, seed);
+  }
+}
+
+void OnlineAnalysis::gather_by_id(const Simulation& sim) {
+  const Grains& g = sim.grains;
+  const std::size_t n = g.size();
+  x_.resize(n);
+  y_.resize(n);
+  vx_.resize(n);
+  vy_.resize(n);
+  sim.full_step_velocities(fvx_, fvy_, fw_);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto id = static_cast<std::size_t>(g.id[k]);
+    x_[id] = g.x[k];
+    y_[id] = g.y[k];
+    vx_[id] = fvx_[k];
+    vy_[id] = fvy_[k];
+  }
+}
+
+void OnlineAnalysis::after_step(const Simulation& sim) {
+  const std::int64_t since = sim.step - start_step_;
+  if (msd_ && since % scene_.msd_steps == 0) {
+    const Grains& g = sim.grains;
+    dy_.resize(g.size());
+    for (std::size_t k = 0; k < g.size(); ++k) dy_[static_cast<std::size_t>(g.id[k])] = g.displacement_y[k];
+    const double interval = msd_->options().sample_interval;
+    msd_->add_sample(static_cast<double>(since / scene_.msd_steps) * interval, dy_);
+  }
+  if (!vortices_) return;
+  // The driver writes a frame at the first step whose strain reaches the frame strain; the same
+  // rule here makes a snapshot coincide with its frame.
+  bool gathered = false;
+  while (next_snapshot_ < static_cast<std::int64_t>(snapshot_strains_.size()) &&
+         sim.strain >= start_strain_ + snapshot_strains_[next_snapshot_]) {
+    if (!gathered) gather_by_id(sim);
+    gathered = true;
+    vortices_->add(x_, y_, vx_, vy_, sim.box);
+    ++next_snapshot_;
+  }
+}
+
+void OnlineAnalysis::report(io::SummaryJson& summary, io::H5mdWriter& writer) const {
+  std::optional<MsdResult> msd;
+  if (msd_) msd = msd_->result();
+  report_analysis(msd, vortices_.get(), scene_.shear_rate, scene_.units, summary, writer);
+}
+
+void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* vortices, double shear_rate,
+                     const UserUnits& units, io::SummaryJson& summary, io::H5mdWriter& writer) {
+  double d = NAN, d_err = NAN;
+  if (msd) {
+    d = msd->diffusivity;
+    d_err = msd->diffusivity_err;
+    summary.set("diffusivity", d);  // D t_i / d^2
+    summary.set("diffusivity_err", d_err);
+    summary.set("diffusivity_over_d2_gammadot", d / shear_rate);
+    summary.set("diffusivity_over_d2_gammadot_err", d_err / shear_rate);
+    summary.set("diffusivity_through_origin", msd->diffusivity_through_origin);
+    summary.set("msd_fit_from_strain", msd->fit_from_time * shear_rate);
+    summary.set("msd_fit_until_strain", msd->fit_until_time * shear_rate);
+    summary.set("msd_crossover_strain", msd->crossover_strain);
+    summary.set("msd_crossover", msd->crossover_msd);
+    std::vector<double> lag(msd->lag_time.size()), value(msd->msd.size());
+    for (std::size_t k = 0; k < lag.size(); ++k) {
+      lag[k] = msd->lag_time[k] * units.time;
+      value[k] = msd->msd[k] * units.length * units.length;
+    }
+    writer.write_analysis_array("msd/lag_time", lag, {lag.size()},
+                                {{"unit", std::string("user time (t_i = d sqrt(rho/P) inside)")}});
+    writer.write_analysis_array(
+        "msd/value", value, {value.size()},
+        {{"definition", std::string("<(dy - <dy>)^2> over grains and time origins, own y motion, "
+                                    "centre-of-mass displacement removed")},
+         {"diffusivity_t_i_over_d2", d},
+         {"fit", std::string("least squares msd = 2 D t + c over t gamma_dot > fit_from")}});
+  }
+  if (vortices) {
+    const PairCorrelationResult g = vortices->pair_correlation.result();
+    const double l = g.vortex_size, l_err = g.vortex_size_err;
+    summary.set("vortex_size", l);
+    summary.set("vortex_size_err", l_err);
+    summary.set("vortex_self_pairs", vortices->pair_correlation.options().self_pairs);
+    summary.set("vortex_snapshots", vortices->statistics.snapshots());
+    summary.set("vortex_count", vortices->statistics.mean_vortex_count());
+    summary.set("vortex_fraction_of_grains", vortices->statistics.mean_fraction_in_vortices());
+    summary.set("vortex_mean_grains", vortices->statistics.mean_vortex_size());
+    if (msd) {
+      const double ratio = d / l;
+      summary.set("diffusivity_over_dl_ti", ratio);
+      summary.set("diffusivity_over_dl_ti_err",
+                  std::fabs(ratio) * std::hypot(d_err / d, l_err / l));
+    }
+    std::vector<double> r(g.bin_centre), all(g.all_pairs.begin(), g.all_pairs.end()),
+        same(g.same_pairs.begin(), g.same_pairs.end());
+    for (double& v : r) v *= units.length;
+    io::AnalysisAttributes a{{"self_pairs", std::string(vortices->pair_correlation.options().self_pairs ? "counted" : "left out")},
+                             {"self_g", g.self_g},
+                             {"vortex_size_over_d", l},
+                             {"definition", std::string("g(r): probability that two grains at distance r are in "
+                                                        "the same vortex; l = sum (r + d) g / sum g")}};
+    writer.write_analysis_array("pair_correlation/r", r, {r.size()}, a);
+    writer.write_analysis_array("pair_correlation/g", g.g, {g.g.size()}, a);
+    writer.write_analysis_array("pair_correlation/all_pairs", all, {all.size()});
+    writer.write_analysis_array("pair_correlation/same_vortex_pairs", same, {same.size()});
+    const auto h = vortices->statistics.size_histogram();
+    std::vector<double> hist(h.begin(), h.end());
+    if (hist.empty()) hist.push_back(0.0);
+    writer.write_analysis_array("vortices/size_histogram", hist, {hist.size()},
+                                {{"definition", std::string("entry s: vortices of s grains, summed over snapshots")}});
+  }
+}
+
+}  // namespace shearcell

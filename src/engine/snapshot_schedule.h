@@ -1,0 +1,48 @@
+#pragma once
+// When the vortex snapshots are taken within the measured window. With frames saved, the snapshots
+// are a seeded random choice among the frame strains, so `shearcell analyze` on the frames picks
+// the same ones and reproduces the online vortex statistics exactly; without frames, seeded random
+// strains. The generator is seeded from run.seed alone (not the run's own stream), so the choice can
+// be remade offline.
+#include <algorithm>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+namespace shearcell {
+
+/// The frame strains, relative to the start of the measured window, exactly as the run driver forms
+/// them (repeated addition of the interval, starting at 0) and the strain at which it writes them.
+inline std::vector<double> frame_strains(double measure_strain, double frame_interval) {
+  std::vector<double> s;
+  for (double next = 0.0; next <= measure_strain; next += frame_interval) s.push_back(next);
+  return s;
+}
+
+/// Indices of `count` of `candidates` items (all of them when fewer), ascending, seeded.
+inline std::vector<std::int64_t> choose_snapshots(std::int64_t candidates, std::int64_t count, std::uint64_t seed) {
+  std::vector<std::int64_t> index(static_cast<std::size_t>(candidates));
+  for (std::int64_t k = 0; k < candidates; ++k) index[k] = k;
+  if (count < candidates) {
+    std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
+    for (std::int64_t k = 0; k < count; ++k) {  // partial Fisher–Yates with our own uniform map
+      const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53;
+      const auto pick = k + static_cast<std::int64_t>(u * static_cast<double>(candidates - k));
+      std::swap(index[k], index[pick]);
+    }
+    index.resize(count);
+  }
+  std::sort(index.begin(), index.end());
+  return index;
+}
+
+/// Seeded random strains in [0, measure_strain), ascending (no frames saved).
+inline std::vector<double> random_snapshot_strains(double measure_strain, std::int64_t count, std::uint64_t seed) {
+  std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
+  std::vector<double> s(static_cast<std::size_t>(count));
+  for (auto& v : s) v = static_cast<double>(rng() >> 11) * 0x1.0p-53 * measure_strain;
+  std::sort(s.begin(), s.end());
+  return s;
+}
+
+}  // namespace shearcell

@@ -1,0 +1,446 @@
+// Delaunay2D and PeriodicDelaunay: validity and the empty-circle property on random, clustered and
+// degenerate sets; the torus invariants (2N triangles, 3N edges each shared by two triangles, areas
+// summing to L H) on sheared Lees–Edwards frames; buffer reuse without allocation.
+#include "src/analysis/delaunay.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <new>
+#include <random>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "kernels/lees_edwards.h"
+#include "kernels/predicates.h"
+
+// Counts every allocation of this executable, so a test can show a reused frame makes none.
+namespace {
+std::atomic<long> g_allocations{0};
+}
+// GCC's -Wmismatched-new-delete misfires on replacement operators built on malloc and free.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace shearcell {
+namespace {
+
+using predicates::incircle;
+using predicates::orient2d;
+
+struct Points {
+  std::vector<double> x, y;
+  void add(double px, double py) {
+    x.push_back(px);
+    y.push_back(py);
+  }
+  std::size_t size() const { return x.size(); }
+  Point2 operator[](std::size_t i) const { return {x[i], y[i]}; }
+};
+
+Points uniform_points(std::size_t n, double width, double height, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> ux(0.0, width), uy(0.0, height);
+  Points p;
+  for (std::size_t i = 0; i < n; ++i) p.add(ux(rng), uy(rng));
+  return p;
+}
+
+Points clustered_points(std::size_t n, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> centre(0.0, 100.0);
+  std::normal_distribution<double> spread(0.0, 1.0);
+  Points p;
+  std::vector<Point2> centres(8);
+  for (Point2& c : centres) c = {centre(rng), centre(rng)};
+  for (std::size_t i = 0; i < n; ++i) {
+    const Point2 c = centres[i % centres.size()];
+    const double scale = (i % 3 == 0) ? 1e-3 : 0.5;  // some clusters very tight
+    p.add(c.x + scale * spread(rng), c.y + scale * spread(rng));
+  }
+  return p;
+}
+
+// Checks that the planar output is a triangulation of the convex hull of the distinct points and
+// that no point lies strictly inside any triangle's circumcircle (exact predicates).
+void expect_planar_delaunay(const Delaunay2D& dt, const Points& p) {
+  const auto& triangles = dt.triangles();
+  const auto& neighbors = dt.neighbors();
+  const std::size_t distinct = p.size() - dt.duplicates().size();
+  std::vector<char> used(p.size(), 0);
+  std::size_t hull_edges = 0;
+  double area = 0.0, hull_area = 0.0;
+  for (std::size_t t = 0; t < triangles.size(); ++t) {
+    const auto& v = triangles[t];
+    ASSERT_GT(orient2d(p[v[0]], p[v[1]], p[v[2]]), 0.0) << "triangle " << t << " not CCW";
+    area += 0.5 * orient2d(p[v[0]], p[v[1]], p[v[2]]);
+    for (int k = 0; k < 3; ++k) {
+      used[v[k]] = 1;
+      const std::int32_t a = v[(k + 1) % 3], b = v[(k + 2) % 3];
+      const std::int32_t u = neighbors[t][k];
+      if (u < 0) {
+        ++hull_edges;
+        hull_area += 0.5 * (p.x[a] * p.y[b] - p.x[b] * p.y[a]);
+        for (std::size_t q = 0; q < p.size(); ++q) {
+          ASSERT_GE(orient2d(p[a], p[b], p[q]), 0.0) << "hull edge with a point beyond it";
+        }
+        continue;
+      }
+      int back = -1;
+      for (int m = 0; m < 3; ++m) {
+        if (neighbors[u][m] == static_cast<std::int32_t>(t)) back = m;
+      }
+      ASSERT_GE(back, 0) << "neighbour relation not symmetric";
+      EXPECT_EQ(triangles[u][(back + 1) % 3], b);
+      EXPECT_EQ(triangles[u][(back + 2) % 3], a);
+    }
+  }
+  for (const auto& d : dt.duplicates()) {
+    EXPECT_EQ(p.x[d[0]], p.x[d[1]]);
+    EXPECT_EQ(p.y[d[0]], p.y[d[1]]);
+    EXPECT_FALSE(used[d[0]]);
+  }
+  EXPECT_EQ(static_cast<std::size_t>(std::count(used.begin(), used.end(), 1)), distinct);
+  // Euler for a triangulated polygon whose boundary has h edges: T = 2 n - h - 2.
+  EXPECT_EQ(triangles.size(), 2 * distinct - hull_edges - 2);
+  EXPECT_NEAR(area, hull_area, 1e-9 * hull_area);
+  for (const auto& v : triangles) {
+    for (std::size_t q = 0; q < p.size(); ++q) {
+      ASSERT_LE(incircle(p[v[0]], p[v[1]], p[v[2]], p[q]), 0.0) << "point inside a circumcircle";
+    }
+  }
+}
+
+TEST(Delaunay2D, RandomPoints) {
+  const Points p = uniform_points(2000, 1.0, 1.0, 1);
+  Delaunay2D dt;
+  dt.triangulate(p.x, p.y);
+  expect_planar_delaunay(dt, p);
+}
+
+TEST(Delaunay2D, ClusteredPoints) {
+  const Points p = clustered_points(2000, 2);
+  Delaunay2D dt;
+  dt.triangulate(p.x, p.y);
+  expect_planar_delaunay(dt, p);
+}
+
+TEST(Delaunay2D, SquareLatticeIsCocircularEverywhere) {
+  Points p;
+  for (int i = 0; i < 40; ++i) {
+    for (int j = 0; j < 40; ++j) p.add(i, j);
+  }
+  // A shuffled input order, so ties meet the triangulation in no particular sequence.
+  std::vector<std::size_t> perm(p.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = i;
+  std::shuffle(perm.begin(), perm.end(), std::mt19937_64(3));
+  Points shuffled;
+  for (const std::size_t i : perm) shuffled.add(p.x[i], p.y[i]);
+  Delaunay2D dt;
+  dt.triangulate(shuffled.x, shuffled.y);
+  expect_planar_delaunay(dt, shuffled);
+  EXPECT_EQ(dt.triangles().size(), 2u * 39 * 39);  // every unit square split in two
+}
+
+TEST(Delaunay2D, CocircularLatticePointsAndCentre) {
+  // All 180 integer points on x^2 + y^2 = 5525^2, plus the centre and a few inside.
+  Points p;
+  const long r = 5525;
+  for (long x = -r; x <= r; ++x) {
+    const long y2 = r * r - x * x;
+    const long y = std::lround(std::sqrt(static_cast<double>(y2)));
+    if (y * y != y2) continue;
+    p.add(x, y);
+    if (y != 0) p.add(x, -y);
+  }
+  ASSERT_EQ(p.size(), 180u);
+  p.add(0, 0);
+  p.add(1000, 0);
+  p.add(-1000, 0);  // collinear with the centre
+  Delaunay2D dt;
+  dt.triangulate(p.x, p.y);
+  expect_planar_delaunay(dt, p);
+}
+
+TEST(Delaunay2D, CollinearRowsAndDuplicates) {
+  Points p;
+  for (int row = 0; row < 5; ++row) {
+    for (int i = 0; i < 50; ++i) p.add(0.1 * i, 0.1 * (row == 2 ? 3 : row));  // rows 2 and 3 coincide
+  }
+  p.add(0.5, 0.1);  // a duplicate
+  Delaunay2D dt;
+  dt.triangulate(p.x, p.y);
+  EXPECT_EQ(dt.duplicates().size(), 51u);
+  expect_planar_delaunay(dt, p);
+
+  Points line;
+  for (int i = 0; i < 20; ++i) line.add(i, 2 * i);
+  dt.triangulate(line.x, line.y);
+  EXPECT_TRUE(dt.triangles().empty());
+}
+
+// ----- periodic --------------------------------------------------------------------------------
+
+// A jittered triangular lattice of about n grains in a box of aspect `aspect` = L / H.
+Points jittered_lattice(int columns, int rows, double spacing, double jitter, unsigned seed,
+                        LeesEdwardsBox& box) {
+  box.length = columns * spacing;
+  box.height = rows * spacing * std::sqrt(3.0) / 2.0;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> shake(-jitter, jitter);
+  Points p;
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < columns; ++c) {
+      double x = (c + 0.5 * (r % 2)) * spacing + shake(rng);
+      double y = (r + 0.5) * spacing * std::sqrt(3.0) / 2.0 + shake(rng);
+      double vx = 0.0;
+      wrap_into_cell(box, x, y, vx);
+      p.add(x, y);
+    }
+  }
+  return p;
+}
+
+// The torus invariants, with geometry through the Lees–Edwards separation.
+void expect_torus_triangulation(const PeriodicTriangulation& tri, const Points& p,
+                                const LeesEdwardsBox& box) {
+  const std::size_t n = p.size();
+  ASSERT_EQ(tri.size(), 2 * n);
+  ASSERT_EQ(tri.neighbors.size(), 2 * n);
+  std::map<std::pair<std::int32_t, std::int32_t>, int> directed;
+  std::vector<char> used(n, 0);
+  double area = 0.0;
+  for (std::size_t t = 0; t < tri.size(); ++t) {
+    const auto& v = tri.triangles[t];
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_GE(v[k], 0);
+      ASSERT_LT(v[k], static_cast<std::int32_t>(n));
+      used[v[k]] = 1;
+      ++directed[{v[(k + 1) % 3], v[(k + 2) % 3]}];
+      const std::int32_t u = tri.neighbors[t][k];
+      ASSERT_GE(u, 0);
+      ASSERT_LT(u, static_cast<std::int32_t>(tri.size()));
+      int back = -1;
+      for (int m = 0; m < 3; ++m) {
+        if (tri.neighbors[u][m] == static_cast<std::int32_t>(t)) back = m;
+      }
+      ASSERT_GE(back, 0) << "neighbour relation not symmetric";
+      EXPECT_EQ(tri.triangles[u][(back + 1) % 3], v[(k + 2) % 3]);
+      EXPECT_EQ(tri.triangles[u][(back + 2) % 3], v[(k + 1) % 3]);
+    }
+    const PairSeparation ab = separation(box, p.x[v[0]], p.y[v[0]], p.x[v[1]], p.y[v[1]]);
+    const PairSeparation ac = separation(box, p.x[v[0]], p.y[v[0]], p.x[v[2]], p.y[v[2]]);
+    const double twice_area = ab.dx * ac.dy - ab.dy * ac.dx;
+    ASSERT_GT(twice_area, 0.0) << "triangle " << t << " not counter-clockwise";
+    area += 0.5 * twice_area;
+    // No grain (nearest image) strictly inside the circumcircle, up to rounding of the images.
+    const Point2 a{0.0, 0.0}, b{ab.dx, ab.dy}, c{ac.dx, ac.dy};
+    const double scale = std::pow(ab.dx * ab.dx + ab.dy * ab.dy + ac.dx * ac.dx + ac.dy * ac.dy, 2);
+    for (std::size_t q = 0; q < n; ++q) {
+      const PairSeparation aq = separation(box, p.x[v[0]], p.y[v[0]], p.x[q], p.y[q]);
+      if (std::abs(aq.dx) > 10.0 * std::sqrt(scale) || std::abs(aq.dy) > 10.0 * std::sqrt(scale)) {
+        continue;
+      }
+      ASSERT_LE(incircle(a, b, c, {aq.dx, aq.dy}), 1e-9 * scale)
+          << "grain " << q << " inside the circumcircle of triangle " << t;
+    }
+  }
+  EXPECT_EQ(std::count(used.begin(), used.end(), 1), static_cast<long>(n));
+  // Each directed edge once, its reverse once: 3N undirected edges, each in two triangles.
+  EXPECT_EQ(directed.size(), 6 * n);
+  std::size_t undirected = 0;
+  for (const auto& [edge, count] : directed) {
+    EXPECT_EQ(count, 1);
+    EXPECT_EQ(directed.count({edge.second, edge.first}), 1u);
+    undirected += edge.first < edge.second;
+  }
+  EXPECT_EQ(undirected, 3 * n);
+  EXPECT_NEAR(area, box.length * box.height, 1e-9 * box.length * box.height);
+}
+
+// The kept triangles' areas from the extended points themselves (valid for any N).
+double extended_area(const PeriodicDelaunay& dt) {
+  double area = 0.0;
+  for (const auto& v : dt.extended_triangles()) {
+    area += 0.5 * orient2d(dt.extended_points()[v[0]], dt.extended_points()[v[1]],
+                           dt.extended_points()[v[2]]);
+  }
+  return area;
+}
+
+// Each triangle rotated to start at its smallest vertex, with its neighbours written the same way:
+// a description independent of the order of the triangles.
+std::vector<std::array<std::int32_t, 12>> canonical(const PeriodicTriangulation& tri) {
+  const auto rotated = [&](std::size_t t) {
+    const auto& v = tri.triangles[t];
+    const int first = static_cast<int>(std::min_element(v.begin(), v.end()) - v.begin());
+    return std::array<std::int32_t, 3>{v[first], v[(first + 1) % 3], v[(first + 2) % 3]};
+  };
+  std::vector<std::array<std::int32_t, 12>> out;
+  for (std::size_t t = 0; t < tri.size(); ++t) {
+    const auto& v = tri.triangles[t];
+    const int first = static_cast<int>(std::min_element(v.begin(), v.end()) - v.begin());
+    std::array<std::int32_t, 12> entry{};
+    for (int k = 0; k < 3; ++k) {
+      entry[k] = v[(first + k) % 3];
+      const auto across = rotated(tri.neighbors[t][(first + k) % 3]);
+      for (int m = 0; m < 3; ++m) entry[3 + 3 * k + m] = across[m];
+    }
+    out.push_back(entry);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(PeriodicDelaunay, RandomSquareBoxUnsheared) {
+  const LeesEdwardsBox box{40.0, 40.0, 0.0, 0.0};
+  const Points p = uniform_points(1500, box.length, box.height, 4);
+  PeriodicDelaunay dt;
+  expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+}
+
+TEST(PeriodicDelaunay, RandomShearedBoxes) {
+  for (const double shear_fraction : {0.37, 0.5, 0.999}) {
+    SCOPED_TRACE(shear_fraction);
+    const LeesEdwardsBox box{60.0, 25.0, shear_fraction * 60.0, 0.1};
+    const Points p = uniform_points(1500, box.length, box.height, 5);
+    PeriodicDelaunay dt;
+    expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+  }
+}
+
+TEST(PeriodicDelaunay, DenseShearedPacking) {
+  LeesEdwardsBox box;
+  const Points p = jittered_lattice(50, 40, 1.0, 0.2, 6, box);
+  box.offset = 0.37 * box.length;
+  PeriodicDelaunay dt;
+  expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+  EXPECT_LT(dt.margin(), 3.0);  // a dense packing needs a thin ghost layer
+  EXPECT_GT(dt.extended_points().size(), p.size());
+}
+
+TEST(PeriodicDelaunay, GrainsExactlyOnTheCellEdges) {
+  const LeesEdwardsBox box{30.0, 20.0, 0.37 * 30.0, 0.0};
+  Points p = uniform_points(600, box.length, box.height, 7);
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> along(0.0, 1.0);
+  p.add(0.0, 0.0);  // a corner
+  for (int k = 0; k < 10; ++k) {
+    p.add(0.0, box.height * along(rng));
+    p.add(box.length, box.height * along(rng));
+    p.add(box.length * along(rng), 0.0);
+    p.add(box.length * along(rng), box.height);
+  }
+  PeriodicDelaunay dt;
+  expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+}
+
+TEST(PeriodicDelaunay, SquareLatticeWithIntegerAndFractionalOffsets) {
+  // Every unit square is cocircular; with a fractional offset the rows meeting across the top
+  // edge are shifted and their images round, so only exact predicates on exact images keep the
+  // translates consistent.
+  for (const double offset : {0.0, 7.0, 0.37 * 30.0, 0.5}) {
+    SCOPED_TRACE(offset);
+    const LeesEdwardsBox box{30.0, 24.0, offset, 0.0};
+    Points p;
+    for (int i = 0; i < 30; ++i) {
+      for (int j = 0; j < 24; ++j) p.add(i, j);
+    }
+    PeriodicDelaunay dt;
+    const PeriodicTriangulation& tri = dt.triangulate(p.x, p.y, box);
+    expect_torus_triangulation(tri, p, box);
+    if (offset == 0.0 || offset == 7.0) {
+      for (std::size_t t = 0; t < tri.size(); ++t) {
+        const auto& v = tri.triangles[t];
+        const PairSeparation ab = separation(box, p.x[v[0]], p.y[v[0]], p.x[v[1]], p.y[v[1]]);
+        const PairSeparation ac = separation(box, p.x[v[0]], p.y[v[0]], p.x[v[2]], p.y[v[2]]);
+        EXPECT_EQ(ab.dx * ac.dy - ab.dy * ac.dx, 1.0);  // half unit squares
+      }
+    }
+  }
+}
+
+TEST(PeriodicDelaunay, NonDyadicLatticeAndShift) {
+  // Spacing 0.1 and offset 0.37 L: nothing is exactly representable, ties are near-ties.
+  const LeesEdwardsBox box{3.0, 2.4, 0.37 * 3.0, 0.0};
+  Points p;
+  for (int i = 0; i < 30; ++i) {
+    for (int j = 0; j < 24; ++j) p.add(0.1 * i, 0.1 * j);
+  }
+  PeriodicDelaunay dt;
+  expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+}
+
+TEST(PeriodicDelaunay, FewGrainsGrowTheMargin) {
+  for (const std::size_t n : {1, 2, 3, 5, 12}) {
+    SCOPED_TRACE(n);
+    const LeesEdwardsBox box{10.0, 7.0, 3.7, 0.0};
+    const Points p = uniform_points(n, box.length, box.height, static_cast<unsigned>(9 + n));
+    PeriodicDelaunay dt;
+    const PeriodicTriangulation& tri = dt.triangulate(p.x, p.y, box);
+    ASSERT_EQ(tri.size(), 2 * n);
+    EXPECT_NEAR(extended_area(dt), box.length * box.height, 1e-9 * box.length * box.height);
+    for (std::size_t t = 0; t < tri.size(); ++t) {
+      for (int k = 0; k < 3; ++k) {
+        const std::int32_t u = tri.neighbors[t][k];
+        int back = 0;
+        for (int m = 0; m < 3; ++m) back += tri.neighbors[u][m] == static_cast<std::int32_t>(t);
+        EXPECT_GE(back, 1);
+      }
+    }
+  }
+  // Grains crowded into a third of the cell leave circumcircles far wider than the mean spacing:
+  // the first margin is too thin and must grow.
+  const LeesEdwardsBox box{10.0, 7.0, 3.7, 0.0};
+  Points p = uniform_points(100, 0.3 * box.length, box.height, 20);
+  PeriodicDelaunay dt;
+  const PeriodicTriangulation& tri = dt.triangulate(p.x, p.y, box);
+  EXPECT_GT(dt.attempts(), 1);
+  EXPECT_GT(dt.margin(), 3.0);
+  ASSERT_EQ(tri.size(), 2 * p.size());
+  EXPECT_NEAR(extended_area(dt), box.length * box.height, 1e-9 * box.length * box.height);
+}
+
+TEST(PeriodicDelaunay, ReusedFrameAllocatesNothingAndMatchesAFreshObject) {
+  LeesEdwardsBox box;
+  const Points first = jittered_lattice(60, 50, 1.0, 0.2, 10, box);
+  box.offset = 0.37 * box.length;
+  const LeesEdwardsBox second_box{box.length, box.height, 0.41 * box.length, 0.0};
+  const Points second = jittered_lattice(60, 50, 1.0, 0.2, 11, box);
+  PeriodicDelaunay reused;
+  reused.triangulate(first.x, first.y, box);
+  reused.triangulate(second.x, second.y, second_box);  // warms the exact-stage workspace too
+  reused.triangulate(first.x, first.y, box);
+  const long before = g_allocations.load();
+  const PeriodicTriangulation& again = reused.triangulate(second.x, second.y, second_box);
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  PeriodicDelaunay fresh;
+  const PeriodicTriangulation& reference = fresh.triangulate(second.x, second.y, second_box);
+  // The two objects start from different margins, so the order may differ but not the content.
+  EXPECT_EQ(canonical(again), canonical(reference));
+}
+
+TEST(PeriodicDelaunay, RejectsBadInput) {
+  const LeesEdwardsBox box{10.0, 10.0, 3.0, 0.0};
+  PeriodicDelaunay dt;
+  const std::vector<double> outside_x = {1.0, 11.0, 5.0}, outside_y = {1.0, 2.0, 3.0};
+  EXPECT_THROW(dt.triangulate(outside_x, outside_y, box), std::invalid_argument);
+  // (0, 10) is the image of (7, 0) one cell up: x - offset.
+  const std::vector<double> twin_x = {7.0, 0.0, 5.0, 2.0}, twin_y = {0.0, 10.0, 5.0, 7.0};
+  EXPECT_THROW(dt.triangulate(twin_x, twin_y, box), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace shearcell

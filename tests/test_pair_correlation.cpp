@@ -1,0 +1,285 @@
+// PairCorrelationAccumulator: g(r) and the vortex size l of hand-built configurations against
+// hand-computed values (with and without self pairs, across the sheared boundary, grains shared by
+// two vortices), the fast pair loop against a naive one, block errors, and checkpoint round trips.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+#include <stdexcept>
+#include <vector>
+
+#include "src/analysis/pair_correlation.h"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace shearcell {
+namespace {
+
+// Vortices held as compressed rows, with a VortexSets view on them.
+struct OwnedVortices {
+  std::vector<std::int32_t> offsets{0};
+  std::vector<std::int32_t> grains;
+  void add(std::initializer_list<std::int32_t> members) {
+    grains.insert(grains.end(), members);
+    offsets.push_back(static_cast<std::int32_t>(grains.size()));
+  }
+  VortexSets view() const { return {offsets, grains}; }
+};
+
+// Five grains in a 20 x 20 cell (r_max 10, 100 bins of 0.1). Distances (bin, from a script, each
+// at least 0.02 from a bin edge): 0-1 1.230 (12), 0-2 3.570 (35), 0-3 1.749 (17, across x),
+// 1-2 3.776 (37), 1-3 2.946 (29), 2-3 3.477 (34); grain 4 is farther than 10 from all.
+const std::vector<double> kX = {1.0, 2.23, 1.0, 19.33, 10.5};
+const std::vector<double> kY = {1.0, 1.0, 4.57, 1.52, 11.0};
+const LeesEdwardsBox kBox{20.0, 20.0, 0.0, 0.0};
+
+PairCorrelationOptions options_for(double r_max, bool self_pairs) {
+  PairCorrelationOptions options;
+  options.r_max = r_max;
+  options.self_pairs = self_pairs;
+  return options;
+}
+
+// Vortices {0, 1, 3} and {2, 3}: grain 3 is in both, so pair 2-3 is "same" through a vortex that
+// is not grain 3's primary one.
+OwnedVortices shared_grain_vortices() {
+  OwnedVortices vortices;
+  vortices.add({0, 1, 3});
+  vortices.add({2, 3});
+  return vortices;
+}
+
+TEST(PairCorrelation, HandBuiltConfigurationWithSelfPairs) {
+  PairCorrelationAccumulator accumulator(options_for(10.0, true));
+  ASSERT_EQ(accumulator.bin_count(), 100u);
+  const OwnedVortices vortices = shared_grain_vortices();
+  accumulator.add_snapshot(kX, kY, kBox, vortices.view());
+  accumulator.add_snapshot(kX, kY, kBox, vortices.view());
+  const PairCorrelationResult r = accumulator.result();
+  EXPECT_EQ(r.snapshots, 2);
+  for (std::size_t b = 0; b < 100; ++b) {
+    const bool paired = b == 12 || b == 17 || b == 29 || b == 34 || b == 35 || b == 37;
+    const bool same = b == 12 || b == 17 || b == 29 || b == 34;
+    EXPECT_EQ(r.all_pairs[b], paired ? 2 : 0) << "bin " << b;
+    EXPECT_EQ(r.same_pairs[b], same ? 2 : 0) << "bin " << b;
+    EXPECT_EQ(r.g[b], same ? 1.0 : 0.0) << "bin " << b;
+  }
+  EXPECT_DOUBLE_EQ(r.bin_centre[12], 1.25);
+  EXPECT_EQ(r.self_all, 10);
+  EXPECT_EQ(r.self_same, 8);
+  EXPECT_DOUBLE_EQ(r.self_g, 0.8);
+  // l = (1 * 0.8 + (1.25 + 1) + (1.75 + 1) + (2.95 + 1) + (3.45 + 1)) / (0.8 + 4) = 14.2 / 4.8.
+  EXPECT_NEAR(r.vortex_size, 14.2 / 4.8, 1e-12);
+}
+
+TEST(PairCorrelation, HandBuiltConfigurationWithoutSelfPairs) {
+  PairCorrelationAccumulator accumulator(options_for(10.0, false));
+  const OwnedVortices vortices = shared_grain_vortices();
+  accumulator.add_snapshot(kX, kY, kBox, vortices.view());
+  const PairCorrelationResult r = accumulator.result();
+  EXPECT_EQ(r.self_all, 0);
+  EXPECT_EQ(r.self_same, 0);
+  // l = ((1.25 + 1) + (1.75 + 1) + (2.95 + 1) + (3.45 + 1)) / 4 = 13.4 / 4.
+  EXPECT_NEAR(r.vortex_size, 13.4 / 4.0, 1e-12);
+}
+
+TEST(PairCorrelation, PairsAcrossTheShearedBoundaryUseTheShiftedImage) {
+  // Offset 7.3: grain 1 at the top sees grain 0 at the bottom 1.518 away (bin 15); ignoring the
+  // offset it would be 8.3 away. Grain 2 is in no vortex: 0-2 1.676 (16), 1-2 2.833 (28).
+  const LeesEdwardsBox box{20.0, 20.0, 7.3, 0.05};
+  const std::vector<double> x = {3.0, 11.23, 3.5}, y = {0.4, 19.2, 2.0};
+  OwnedVortices vortices;
+  vortices.add({0, 1});
+  PairCorrelationAccumulator accumulator(options_for(10.0, true));
+  accumulator.add_snapshot(x, y, box, vortices.view());
+  const PairCorrelationResult r = accumulator.result();
+  EXPECT_EQ(r.all_pairs[15], 1);
+  EXPECT_EQ(r.same_pairs[15], 1);
+  EXPECT_EQ(r.all_pairs[16], 1);
+  EXPECT_EQ(r.same_pairs[16], 0);
+  EXPECT_EQ(r.all_pairs[28], 1);
+  EXPECT_EQ(r.all_pairs[83], 0);
+  // l = (1 * 2/3 + (1.55 + 1) * 1) / (2/3 + 1).
+  EXPECT_NEAR(r.vortex_size, (2.0 / 3.0 + 2.55) / (5.0 / 3.0), 1e-12);
+}
+
+TEST(PairCorrelation, NoVortexGivesNaNSize) {
+  PairCorrelationAccumulator accumulator(options_for(10.0, true));
+  accumulator.add_snapshot(kX, kY, kBox, OwnedVortices{}.view());
+  const PairCorrelationResult r = accumulator.result();
+  EXPECT_EQ(r.self_same, 0);
+  EXPECT_EQ(r.all_pairs[12], 1);
+  EXPECT_TRUE(std::isnan(r.vortex_size));
+}
+
+// Random grains in a sheared cell and random vortices, some grains in two of them.
+struct RandomScene {
+  LeesEdwardsBox box{30.0, 25.0, 11.7, 0.1};
+  std::vector<double> x, y;
+  OwnedVortices vortices;
+  std::vector<std::set<std::int32_t>> membership;  // per grain: its vortices
+};
+
+RandomScene random_scene(std::size_t grains, std::uint64_t seed) {
+  RandomScene scene;
+  std::mt19937_64 generator(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (std::size_t g = 0; g < grains; ++g) {
+    scene.x.push_back(unit(generator) * scene.box.length);
+    scene.y.push_back(unit(generator) * scene.box.height);
+  }
+  scene.membership.resize(grains);
+  std::int32_t label = 0;
+  for (std::size_t start = 0; start + 8 < grains; start += 13, ++label) {
+    std::set<std::int32_t> members;
+    const auto size = 2 + static_cast<std::size_t>(unit(generator) * 12);
+    while (members.size() < size) {
+      members.insert(static_cast<std::int32_t>(unit(generator) * static_cast<double>(grains)));
+    }
+    scene.vortices.grains.insert(scene.vortices.grains.end(), members.begin(), members.end());
+    scene.vortices.offsets.push_back(static_cast<std::int32_t>(scene.vortices.grains.size()));
+    for (const std::int32_t g : members) scene.membership[g].insert(label);
+  }
+  return scene;
+}
+
+TEST(PairCorrelation, FastLoopMatchesNaivePairLoop) {
+  const RandomScene scene = random_scene(900, 21);
+  std::size_t in_several = 0;
+  for (const auto& m : scene.membership) in_several += m.size() >= 2 ? 1 : 0;
+  ASSERT_GT(in_several, 10u);
+
+  PairCorrelationOptions options = options_for(12.0, true);
+  options.bin_width = 0.07;
+  PairCorrelationAccumulator accumulator(options);
+  accumulator.add_snapshot(scene.x, scene.y, scene.box, scene.vortices.view());
+  const PairCorrelationResult r = accumulator.result();
+
+  const std::size_t bins = accumulator.bin_count();
+  std::vector<std::int64_t> all(bins, 0), same(bins, 0);
+  const double cutoff = std::min(bins * options.bin_width, 12.5);
+  for (std::size_t i = 0; i < scene.x.size(); ++i) {
+    for (std::size_t j = i + 1; j < scene.x.size(); ++j) {
+      const PairSeparation s =
+          separation(scene.box, scene.x[i], scene.y[i], scene.x[j], scene.y[j]);
+      const double distance = std::sqrt(s.dx * s.dx + s.dy * s.dy);
+      if (distance >= cutoff) continue;
+      const auto bin = static_cast<std::size_t>(std::floor(distance / options.bin_width));
+      ++all[bin];
+      const auto& a = scene.membership[i];
+      const auto& b = scene.membership[j];
+      const bool shared =
+          std::any_of(a.begin(), a.end(), [&](std::int32_t v) { return b.count(v); });
+      same[bin] += shared ? 1 : 0;
+    }
+  }
+  EXPECT_EQ(r.all_pairs, all);
+  EXPECT_EQ(r.same_pairs, same);
+  std::int64_t members = 0;
+  for (const auto& m : scene.membership) members += m.empty() ? 0 : 1;
+  EXPECT_EQ(r.self_all, 900);
+  EXPECT_EQ(r.self_same, members);
+}
+
+TEST(PairCorrelation, CellSmallerThanRMaxClipsAtHalfTheSide) {
+  RandomScene scene = random_scene(400, 3);
+  scene.box = {6.0, 8.0, 1.3, 0.1};
+  for (auto& x : scene.x) x *= 6.0 / 30.0;
+  for (auto& y : scene.y) y *= 8.0 / 25.0;
+  PairCorrelationAccumulator accumulator(options_for(5.0, true));
+  accumulator.add_snapshot(scene.x, scene.y, scene.box, scene.vortices.view());
+  const PairCorrelationResult r = accumulator.result();
+  for (std::size_t b = 0; b < 30; ++b) EXPECT_GT(r.all_pairs[b], 0) << "bin " << b;
+  for (std::size_t b = 30; b < 50; ++b) EXPECT_EQ(r.all_pairs[b], 0) << "bin " << b;
+}
+
+TEST(PairCorrelation, IdenticalForAnyThreadCount) {
+#ifdef _OPENMP
+  const RandomScene scene = random_scene(1500, 8);
+  const int threads = omp_get_max_threads();
+  PairCorrelationAccumulator one(options_for(12.0, true)), two(options_for(12.0, true));
+  omp_set_num_threads(1);
+  one.add_snapshot(scene.x, scene.y, scene.box, scene.vortices.view());
+  omp_set_num_threads(2);
+  two.add_snapshot(scene.x, scene.y, scene.box, scene.vortices.view());
+  omp_set_num_threads(threads);
+  EXPECT_EQ(one.result().all_pairs, two.result().all_pairs);
+  EXPECT_EQ(one.result().same_pairs, two.result().same_pairs);
+#else
+  GTEST_SKIP() << "built without OpenMP";
+#endif
+}
+
+TEST(PairCorrelation, BlockErrorFromContiguousSnapshotBlocks) {
+  // 4 snapshots in 2 blocks: A A | B B. A as above (l_A = 14.2 / 4.8); B has the one vortex
+  // {0, 1, 2}: same pairs in bins 12, 35, 37, self 3 of 5, l_B = (0.6 + 2.25 + 4.55 + 4.75) / 3.6.
+  PairCorrelationOptions options = options_for(10.0, true);
+  options.expected_snapshots = 4;
+  options.blocks = 2;
+  PairCorrelationAccumulator accumulator(options);
+  const OwnedVortices a = shared_grain_vortices();
+  OwnedVortices one_vortex;
+  one_vortex.add({0, 1, 2});
+  const OwnedVortices& b = one_vortex;
+  for (const OwnedVortices* v : {&a, &a, &b, &b}) {
+    accumulator.add_snapshot(kX, kY, kBox, v->view());
+  }
+  const PairCorrelationResult r = accumulator.result();
+  const double l_a = 14.2 / 4.8, l_b = 12.15 / 3.6;
+  ASSERT_EQ(r.block_vortex_size.size(), 2u);
+  EXPECT_NEAR(r.block_vortex_size[0], l_a, 1e-12);
+  EXPECT_NEAR(r.block_vortex_size[1], l_b, 1e-12);
+  // Two blocks: std (ddof 1) = |l_a - l_b| / sqrt 2, over sqrt 2.
+  EXPECT_NEAR(r.vortex_size_err, std::abs(l_a - l_b) / 2.0, 1e-12);
+  // Pooled: g = 1 at bin 12, 1/2 at 17 29 34 35 37, self 14 / 20:
+  // l = (0.7 + 2.25 + (2.75 + 3.95 + 4.45 + 4.55 + 4.75) / 2) / (0.7 + 1 + 5 / 2).
+  EXPECT_NEAR(r.vortex_size, (0.7 + 2.25 + 20.45 / 2.0) / 4.2, 1e-12);
+}
+
+TEST(PairCorrelation, SaveLoadMidStreamIsIdentical) {
+  const RandomScene first = random_scene(600, 30), second = random_scene(600, 31);
+  PairCorrelationOptions options = options_for(12.0, true);
+  options.expected_snapshots = 3;
+  options.blocks = 3;
+  PairCorrelationAccumulator uninterrupted(options);
+  for (const RandomScene* s : {&first, &second, &first}) {
+    uninterrupted.add_snapshot(s->x, s->y, s->box, s->vortices.view());
+  }
+  PairCorrelationAccumulator before(options);
+  before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
+  std::map<std::string, std::vector<double>> reals;
+  std::map<std::string, std::vector<std::int64_t>> ints;
+  before.save(reals, ints, "analysis/gr/");
+  PairCorrelationAccumulator resumed(options);
+  resumed.load(reals, ints, "analysis/gr/");
+  resumed.add_snapshot(second.x, second.y, second.box, second.vortices.view());
+  resumed.add_snapshot(first.x, first.y, first.box, first.vortices.view());
+  const PairCorrelationResult a = uninterrupted.result(), b = resumed.result();
+  EXPECT_EQ(a.all_pairs, b.all_pairs);
+  EXPECT_EQ(a.same_pairs, b.same_pairs);
+  EXPECT_EQ(a.vortex_size, b.vortex_size);
+  EXPECT_EQ(a.vortex_size_err, b.vortex_size_err);
+  EXPECT_TRUE(std::isfinite(a.vortex_size_err));
+
+  PairCorrelationOptions other = options;
+  other.bin_width = 0.2;
+  PairCorrelationAccumulator mismatched(other);
+  EXPECT_THROW(mismatched.load(reals, ints, "analysis/gr/"), std::invalid_argument);
+}
+
+TEST(PairCorrelation, RejectsBadInput) {
+  EXPECT_THROW(PairCorrelationAccumulator(options_for(0.0, true)), std::invalid_argument);
+  PairCorrelationOptions narrow = options_for(0.05, true);  // less than one bin
+  EXPECT_THROW(PairCorrelationAccumulator{narrow}, std::invalid_argument);
+  PairCorrelationAccumulator accumulator(options_for(10.0, true));
+  OwnedVortices outside;
+  outside.add({0, 7});
+  EXPECT_THROW(accumulator.add_snapshot(kX, kY, kBox, outside.view()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace shearcell
