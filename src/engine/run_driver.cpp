@@ -21,6 +21,7 @@
 #include "src/engine/scene.h"
 #include "src/engine/scene_builder.h"
 #include "src/engine/simulation.h"
+#include "src/engine/snapshot_schedule.h"
 #include "src/engine/state_archive.h"
 #include "src/io/checkpoint_file.h"
 #include "src/io/h5md_writer.h"
@@ -140,7 +141,7 @@ class RunDriver {
   SampleSums measure_sums_;
   BlockAccumulator block_stress_xy_, block_stress_yy_, block_packing_, block_coordination_,
       block_fluctuation_sq_, block_kinetic_;
-  double next_frame_offset_ = 0;  ///< strain since the start of the window of the next frame
+  std::vector<double> frame_offsets_;  ///< frame strains since the start of the window
   std::int64_t frames_written_ = 0;
   // Observable rows.
   SampleSums row_;
@@ -229,7 +230,6 @@ void RunDriver::visit(A& a) {
     a.integers(std::string("driver/blocks/") + block_names[k] + "/counts", counts);
     if constexpr (A::kLoading) blocks[k]->restore(sums, counts);
   }
-  a.real("driver/next_frame_offset", next_frame_offset_);
   a.integer("driver/frames_written", frames_written_);
   row_.visit(a, "driver/row/");
   a.integer("driver/row_start_step", row_start_step_);
@@ -313,7 +313,6 @@ void RunDriver::start_measure() {
   measure_start_strain_ = sim_.strain;
   measure_start_time_ = sim_.time;
   measure_start_step_ = sim_.step;
-  next_frame_offset_ = 0.0;
   const SceneConfig& c = scene_.config;
   if (c.analysis.msd || c.analysis.vortices) {
     analysis_ = std::make_unique<OnlineAnalysis>(scene_, sim_);
@@ -324,13 +323,12 @@ void RunDriver::start_measure() {
 
 void RunDriver::measure_duties() {
   const SceneConfig& c = scene_.config;
-  // Frame strains are the window's start plus repeated additions of the interval from 0, the same
-  // values snapshot_schedule.h forms, so snapshots chosen among frames coincide with them.
-  if (c.output.frame_interval && *c.output.frame_interval > 0 &&
-      sim_.strain >= measure_start_strain_ + next_frame_offset_) {
+  // The frame strains are snapshot_schedule.h's, so snapshots chosen among frames coincide with them.
+  if (frame_offsets_.empty() && c.output.frame_interval && *c.output.frame_interval > 0)
+    frame_offsets_ = frame_strains(c.run.measure_strain, *c.output.frame_interval);
+  if (frames_written_ < static_cast<std::int64_t>(frame_offsets_.size()) &&
+      sim_.strain >= measure_start_strain_ + frame_offsets_[frames_written_])
     write_frame();
-    next_frame_offset_ += *c.output.frame_interval;
-  }
   if (analysis_) analysis_->after_step(sim_);
 }
 

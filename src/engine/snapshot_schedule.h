@@ -11,11 +11,16 @@
 
 namespace shearcell {
 
-/// The frame strains, relative to the start of the measured window, exactly as the run driver forms
-/// them (repeated addition of the interval, starting at 0) and the strain at which it writes them.
+/// The frame strains relative to the start of the measured window: 0, i, 2i, ... below the window's
+/// end by at least half an interval (so round-off never decides whether a last frame exists). The
+/// run driver writes frame k at the first step whose strain reaches the window start plus entry k.
 inline std::vector<double> frame_strains(double measure_strain, double frame_interval) {
   std::vector<double> s;
-  for (double next = 0.0; next <= measure_strain; next += frame_interval) s.push_back(next);
+  for (std::int64_t k = 0;; ++k) {
+    const double offset = static_cast<double>(k) * frame_interval;
+    if (offset > measure_strain - 0.5 * frame_interval) break;
+    s.push_back(offset);
+  }
   return s;
 }
 
