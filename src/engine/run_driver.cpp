@@ -75,6 +75,27 @@ struct SampleSums {
   }
 };
 
+/// Rows and frames waiting to be appended to run.h5. The file is opened, appended and closed only
+/// when a checkpoint is written (and at the end), so a process killed between checkpoints leaves
+/// run.h5 closed and consistent, holding at least the rows its last checkpoint recorded.
+struct PendingOutput {
+  struct Row {
+    std::string name;
+    std::int64_t step;
+    double time;
+    std::vector<double> value;
+  };
+  struct Frame {
+    std::int64_t step;
+    double time;
+    double edges[2][2];
+    std::vector<double> x, y, vx, vy, omega;
+  };
+  std::vector<Row> rows;
+  std::vector<Frame> frames;
+  bool empty() const { return rows.empty() && frames.empty(); }
+};
+
 class RunDriver {
  public:
   RunDriver(const SceneConfig& config, const RunOptions& options)
@@ -111,6 +132,8 @@ class RunDriver {
   void write_observable_row(const Sample& last);
   void write_frame();
   void write_checkpoint();
+  std::unique_ptr<io::H5mdWriter> open_run_file();
+  void flush_output();
   void load_checkpoint();
   void write_summary();
   void print_progress(bool force);
@@ -124,7 +147,8 @@ class RunDriver {
   Simulation sim_;
   std::mt19937_64 rng_;
   Phase phase_ = Phase::Prepare;
-  std::unique_ptr<io::H5mdWriter> writer_;
+  PendingOutput pending_;
+  std::map<std::string, std::int64_t> written_rows_;  ///< run.h5's row counts after the last flush
   std::unique_ptr<OnlineAnalysis> analysis_;
 
   // Preparation.
@@ -355,19 +379,19 @@ void RunDriver::write_observable_row(const Sample& last) {
   const double n = row_.count;
   const UserUnits& u = scene_.units;
   const double t = last.time * u.time;
-  writer_->append_observable("strain", last.step, t, std::vector<double>{last.strain});
-  writer_->append_observable("phase", last.step, t, std::vector<double>{static_cast<double>(phase_)});
-  writer_->append_observable("cell_height", last.step, t, std::vector<double>{row_.height / n * u.length});
-  writer_->append_observable("offset", last.step, t, std::vector<double>{last.offset * u.length});
-  writer_->append_observable(
-      "stress", last.step, t,
-      std::vector<double>{row_.stress_xx / n * u.stress, row_.stress_xy / n * u.stress,
-                          row_.stress_yx / n * u.stress, row_.stress_yy / n * u.stress});
-  writer_->append_observable("packing_fraction", last.step, t, std::vector<double>{row_.packing / n});
-  writer_->append_observable("coordination", last.step, t, std::vector<double>{row_.coordination / n});
+  auto row = [&](const char* name, std::vector<double> value) {
+    pending_.rows.push_back({name, last.step, t, std::move(value)});
+  };
+  row("strain", {last.strain});
+  row("phase", {static_cast<double>(phase_)});
+  row("cell_height", {row_.height / n * u.length});
+  row("offset", {last.offset * u.length});
+  row("stress", {row_.stress_xx / n * u.stress, row_.stress_xy / n * u.stress, row_.stress_yx / n * u.stress,
+                 row_.stress_yy / n * u.stress});
+  row("packing_fraction", {row_.packing / n});
+  row("coordination", {row_.coordination / n});
   // Per grain, in the user's energy unit P d^2 (per unit thickness).
-  writer_->append_observable("kinetic_energy", last.step, t,
-                             std::vector<double>{row_.kinetic / n * u.stress * u.length * u.length});
+  row("kinetic_energy", {row_.kinetic / n * u.stress * u.length * u.length});
   row_ = {};
   row_start_step_ = last.step;
 }
@@ -388,10 +412,11 @@ void RunDriver::write_frame() {
     fw[id] = w[k] / u.time;
     dy[id] = g.displacement_y[k] * u.length;
   }
-  const double edges[2][2] = {{sim_.box.length * u.length, 0.0},
-                              {sim_.box.offset * u.length, sim_.box.height * u.length}};
-  writer_->append_frame(sim_.step, sim_.time * u.time, edges, x, y, fvx, fvy, fw);
-  writer_->append_observable("frame_displacement_y", sim_.step, sim_.time * u.time, dy);
+  PendingOutput::Frame f{sim_.step, sim_.time * u.time,
+                         {{sim_.box.length * u.length, 0.0}, {sim_.box.offset * u.length, sim_.box.height * u.length}},
+                         std::move(x), std::move(y), std::move(fvx), std::move(fvy), std::move(fw)};
+  pending_.frames.push_back(std::move(f));
+  pending_.rows.push_back({"frame_displacement_y", sim_.step, sim_.time * u.time, std::move(dy)});
   ++frames_written_;
 }
 
@@ -450,13 +475,28 @@ void RunDriver::after_step() {
 
 void RunDriver::finish() { phase_ = Phase::Done; }
 
+std::unique_ptr<io::H5mdWriter> RunDriver::open_run_file() {
+  return std::make_unique<io::H5mdWriter>(
+      io::H5mdWriter::open_for_append(options_.out_dir / "run.h5", scene_.grain_count));
+}
+
+void RunDriver::flush_output() {
+  if (pending_.empty()) return;
+  auto writer = open_run_file();
+  for (const auto& f : pending_.frames) writer->append_frame(f.step, f.time, f.edges, f.x, f.y, f.vx, f.vy, f.omega);
+  for (const auto& r : pending_.rows) writer->append_observable(r.name, r.step, r.time, r.value);
+  written_rows_ = writer->row_counts();
+  writer->close();
+  pending_ = {};
+}
+
 void RunDriver::write_checkpoint() {
-  writer_->flush();
+  flush_output();
   io::CheckpointData data;
   SavingArchive a(data);
   visit(a);
   data.texts["config"] = config_text_;
-  for (const auto& [name, rows] : writer_->row_counts()) data.integers["writer_rows/" + name] = {rows};
+  for (const auto& [name, rows] : written_rows_) data.integers["writer_rows/" + name] = {rows};
   write_checkpoint_atomically(options_.out_dir / "checkpoint.h5", data);
   last_checkpoint_ = std::chrono::steady_clock::now();
 }
@@ -498,9 +538,11 @@ void RunDriver::load_checkpoint() {
   std::map<std::string, std::int64_t> rows;
   for (const auto& [name, value] : data.integers)
     if (name.rfind("writer_rows/", 0) == 0) rows[name.substr(12)] = value.at(0);
-  writer_ = std::make_unique<io::H5mdWriter>(
-      io::H5mdWriter::open_for_append(options_.out_dir / "run.h5", scene_.grain_count));
-  writer_->truncate(rows);
+  // run.h5 may hold rows appended after this checkpoint (a flush just before a kill): cut them.
+  auto writer = open_run_file();
+  writer->truncate(rows);
+  written_rows_ = writer->row_counts();
+  writer->close();
 }
 
 void RunDriver::print_progress(bool force) {
@@ -584,7 +626,12 @@ void RunDriver::write_summary() {
   j.set("velocity_fluctuation_err", dv2_err);
   j.set("list_builds", sim_.list.builds);
   j.set("boundary_crossings", sim_.crossings);
-  if (analysis_) analysis_->report(j, *writer_);
+  if (analysis_) {
+    flush_output();
+    auto writer = open_run_file();
+    analysis_->report(j, *writer);
+    writer->close();
+  }
   j.write_atomically(options_.out_dir / "summary.json");
 }
 
@@ -603,9 +650,11 @@ int RunDriver::execute() {
     std::vector<double> diameters(sim_.grains.size());
     for (std::size_t k = 0; k < sim_.grains.size(); ++k)
       diameters[static_cast<std::size_t>(sim_.grains.id[k])] = 2.0 * sim_.grains.radius[k] * scene_.units.length;
-    writer_ = std::make_unique<io::H5mdWriter>(io::H5mdWriter::create(
-        options_.out_dir / "run.h5", scene_.grain_count, diameters, SHEARCELL_VERSION));
-    writer_->declare_observable("stress", {2, 2});
+    io::H5mdWriter writer =
+        io::H5mdWriter::create(options_.out_dir / "run.h5", scene_.grain_count, diameters, SHEARCELL_VERSION);
+    writer.declare_observable("stress", {2, 2});
+    written_rows_ = writer.row_counts();
+    writer.close();
   }
   const auto start = std::chrono::steady_clock::now();
   wall_mark_ = last_progress_ = last_checkpoint_ = start;
@@ -650,9 +699,9 @@ int RunDriver::execute() {
   const double dt = account_wall();
   (void)dt;
   print_progress(true);
+  flush_output();
   write_summary();
   write_checkpoint();
-  writer_->flush();
   return 0;
 }
 
