@@ -74,9 +74,12 @@ struct Workspace {
   Expansion bc, ca, ab, lift, term_a, term_b, term_c, partial, determinant;
   // Room for the expansions of well-scaled inputs, so steady use never reallocates.
   Workspace() {
-    for (Expansion* e : {&merged, &scaled, &accumulated, &compress_scratch, &product1, &product2,
-                         &adx, &ady, &bdx, &bdy, &cdx, &cdy, &bc, &ca, &ab, &lift, &term_a,
-                         &term_b, &term_c, &partial, &determinant}) {
+    for (Expansion* e : {&merged,     &scaled,   &accumulated, &compress_scratch,
+                         &product1,   &product2, &adx,         &ady,
+                         &bdx,        &bdy,      &cdx,         &cdy,
+                         &bc,         &ca,       &ab,          &lift,
+                         &term_a,     &term_b,   &term_c,      &partial,
+                         &determinant}) {
       e->reserve(256);
     }
   }
@@ -237,7 +240,9 @@ const Expansion& incircle_determinant(Workspace& w) {
 }
 
 // The largest component: exact sign, magnitude within an ulp or so of the determinant.
-double leading(const Expansion& e) { return e.empty() ? 0.0 : e.back(); }
+double leading(const Expansion& e) {
+  return e.empty() ? 0.0 : e.back();
+}
 
 }  // namespace
 

@@ -3,8 +3,8 @@
 //
 // Each predicate first evaluates its determinant in plain floating point and accepts the sign when
 // the result exceeds an a-priori error bound (Shewchuk's stage-A bounds, "Adaptive Precision
-// Floating-Point Arithmetic and Fast Robust Geometric Predicates", 1997). Otherwise it recomputes the
-// determinant exactly as a floating-point expansion (sums of non-overlapping doubles built with
+// Floating-Point Arithmetic and Fast Robust Geometric Predicates", 1997). Otherwise it recomputes
+// the determinant exactly as a floating-point expansion (sums of non-overlapping doubles built with
 // two-sum and Dekker's split two-product). The sign is then exact for every input for which no
 // intermediate product overflows or underflows (coordinate differences between about 1e-140 and
 // 1e140), the same domain as Shewchuk's predicates.
@@ -138,8 +138,8 @@ inline int orient2d_sign_filtered(Point2 a, Point2 b, Point2 c, double coordinat
   const double right = acy * bcx;
   const double determinant = left - right;
   const double delta = 2.0 * coordinate_error;
-  const double m = std::max(std::max(std::abs(acx), std::abs(acy)),
-                            std::max(std::abs(bcx), std::abs(bcy)));
+  const double m =
+      std::max(std::max(std::abs(acx), std::abs(acy)), std::max(std::abs(bcx), std::abs(bcy)));
   const double coordinate_term = 4.0 * delta * m + 2.0 * delta * delta;
   const double bound =
       (kOrientErrorBound * (std::abs(left) + std::abs(right)) + coordinate_term) * kBoundSlack;
@@ -149,8 +149,7 @@ inline int orient2d_sign_filtered(Point2 a, Point2 b, Point2 c, double coordinat
 }
 
 /// As `orient2d_sign_filtered`, for incircle.
-inline int incircle_sign_filtered(Point2 a, Point2 b, Point2 c, Point2 d,
-                                  double coordinate_error) {
+inline int incircle_sign_filtered(Point2 a, Point2 b, Point2 c, Point2 d, double coordinate_error) {
   const double adx = a.x - d.x, ady = a.y - d.y;
   const double bdx = b.x - d.x, bdy = b.y - d.y;
   const double cdx = c.x - d.x, cdy = c.y - d.y;

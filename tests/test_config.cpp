@@ -576,9 +576,9 @@ TEST(ConfigFiles, ShippedScenesHoldWhatTheyPromise) {
   EXPECT_EQ(quick.cell.height, 20.0);
   EXPECT_EQ(quick.flow.inertial_number, 0.1);
   EXPECT_EQ(quick.contact.friction, 0.5);
-  EXPECT_EQ(quick.run.measure_strain, 5.0);
+  EXPECT_EQ(quick.run.measure_strain, 25.0);
   EXPECT_FALSE(quick.run.steady_strain);
-  EXPECT_EQ(quick.output.frame_interval, 0.5);
+  EXPECT_EQ(quick.output.frame_interval, 0.25);
   EXPECT_EQ(quick.output.checkpoint_minutes, 2.0);
 
   EXPECT_EQ(load_config(directory / "frictionless.toml").contact.friction, 0.0);

@@ -1,8 +1,6 @@
 // Delaunay2D and PeriodicDelaunay: validity and the empty-circle property on random, clustered and
 // degenerate sets; the torus invariants (2N triangles, 3N edges each shared by two triangles, areas
 // summing to L H) on sheared Lees–Edwards frames; buffer reuse without allocation.
-#include "src/analysis/delaunay.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -19,6 +17,7 @@
 
 #include "kernels/lees_edwards.h"
 #include "kernels/predicates.h"
+#include "src/analysis/delaunay.h"
 
 // Counts every allocation of this executable, so a test can show a reused frame makes none.
 namespace {
@@ -31,8 +30,25 @@ void* operator new(std::size_t size) {
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+// Over-aligned types (the 64-byte triangle records) come through the aligned forms.
+void* operator new(std::size_t size, std::align_val_t alignment) {
+  ++g_allocations;
+  const auto a = static_cast<std::size_t>(alignment);
+  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
 
 namespace shearcell {
 namespace {
@@ -177,7 +193,8 @@ TEST(Delaunay2D, CocircularLatticePointsAndCentre) {
 TEST(Delaunay2D, CollinearRowsAndDuplicates) {
   Points p;
   for (int row = 0; row < 5; ++row) {
-    for (int i = 0; i < 50; ++i) p.add(0.1 * i, 0.1 * (row == 2 ? 3 : row));  // rows 2 and 3 coincide
+    for (int i = 0; i < 50; ++i)
+      p.add(0.1 * i, 0.1 * (row == 2 ? 3 : row));  // rows 2 and 3 coincide
   }
   p.add(0.5, 0.1);  // a duplicate
   Delaunay2D dt;
@@ -381,6 +398,22 @@ TEST(PeriodicDelaunay, NonDyadicLatticeAndShift) {
   }
   PeriodicDelaunay dt;
   expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+}
+
+TEST(PeriodicDelaunay, NearCocircularTrapezoidsAcrossTheShearedEdge) {
+  // Columns x = fl(i + 0.1), rows y = j, offset a half-integer: a quad of two grains below the top
+  // edge and two ghosts above it is an isosceles trapezoid up to the rounding of x, so its
+  // Delaunay diagonal is decided by the last bits, and the ghosts' x + offset round again.
+  for (const double offset : {15.5, 7.5, 0.5, 22.5}) {
+    SCOPED_TRACE(offset);
+    const LeesEdwardsBox box{30.0, 24.0, offset, 0.0};
+    Points p;
+    for (int i = 0; i < 30; ++i) {
+      for (int j = 0; j < 24; ++j) p.add(i + 0.1, j);
+    }
+    PeriodicDelaunay dt;
+    expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+  }
 }
 
 TEST(PeriodicDelaunay, FewGrainsGrowTheMargin) {

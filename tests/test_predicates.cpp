@@ -1,14 +1,14 @@
 // Exact predicates: compared with an independent exact evaluation (integer arithmetic on the
 // inputs scaled to integers) on near-degenerate families where plain double arithmetic gets the
 // sign wrong, plus sign symmetries and exact zeros.
-#include "kernels/predicates.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdint>
 #include <random>
 #include <vector>
+
+#include "kernels/predicates.h"
 
 namespace shearcell {
 namespace {
@@ -104,7 +104,9 @@ class ExactInteger {
 // Every coordinate below is a multiple of 2^-kScale.
 constexpr int kScale = 120;
 
-ExactInteger exact(double v) { return ExactInteger::from_double(v, kScale); }
+ExactInteger exact(double v) {
+  return ExactInteger::from_double(v, kScale);
+}
 
 int reference_orient(Point2 a, Point2 b, Point2 c) {
   return ((exact(a.x) - exact(c.x)) * (exact(b.y) - exact(c.y)) -
@@ -122,7 +124,9 @@ int reference_incircle(Point2 a, Point2 b, Point2 c, Point2 d) {
       .sign();
 }
 
-int sign(double v) { return (v > 0.0) - (v < 0.0); }
+int sign(double v) {
+  return (v > 0.0) - (v < 0.0);
+}
 
 // Plain double evaluations, for showing that the families below defeat them.
 int naive_orient(Point2 a, Point2 b, Point2 c) {
@@ -317,8 +321,8 @@ TEST(SumPointPredicates, IncircleOfTranslatedCocircularPoints) {
                         (cdx * cdx + cdy * cdy) * (adx * bdy - bdx * ady))
                            .sign();
   EXPECT_EQ(predicates::incircle_sign(p[0], p[1], p[2], p[3]), expected);
-  const int filtered = predicates::incircle_sign_filtered(rounded[0], rounded[1], rounded[2],
-                                                          rounded[3], error);
+  const int filtered =
+      predicates::incircle_sign_filtered(rounded[0], rounded[1], rounded[2], rounded[3], error);
   EXPECT_TRUE(filtered == 0 || filtered == expected);
   if (expected == 0) {
     EXPECT_EQ(filtered, 0);

@@ -1,4 +1,5 @@
-// Steady shear smoke test (H = 10 d, I = 0.1, frictional, a few strains): the servo holds the
+// Steady shear smoke test (H = 10 d, I = 0.1, frictional, 20 strains: a second or two; over fewer
+// strains the block error of sigma_yy in a 100-grain cell exceeds 3 %): the servo holds the
 // mean sigma_yy within 3 % of P and the mean velocity profile is linear with slope gamma_dot.
 #include <gtest/gtest.h>
 
@@ -20,7 +21,7 @@ height = 10.0
 inertial_number = 0.1
 [run]
 steady_strain = 2.0
-measure_strain = 4.0
+measure_strain = 20.0
 [output]
 frame_interval = 0.1
 [analysis]

@@ -59,14 +59,18 @@ void Delaunay2D::triangulate(std::span<const double> x, std::span<const double> 
   reserve_with_headroom(core_.keys, n);
   core_.points.resize(n);
   core_.keys.resize(n);
+  reserve_with_headroom(core_.cells, n);
+  core_.cells.resize(n);
+  core_.cell_count = sorter_.cell_count();
   for (std::size_t s = 0; s < n; ++s) {
     core_.points[s] = input_[order_[s]];
     core_.keys[s] = order_[s];  // ties break by input index, whatever the insertion order
+    core_.cells[s] = sorter_.cell_of(order_[s]);
   }
   const double extent = std::nextafter(std::max(upper.x - lower.x, upper.y - lower.y),
                                        std::numeric_limits<double>::infinity());
-  core_.triangulate(delaunay_detail::PlanarGeometry{core_.points.data(),
-                                                    predicates::static_bounds(extent, 0.0)});
+  core_.triangulate(
+      delaunay_detail::PlanarGeometry{core_.points.data(), predicates::static_bounds(extent, 0.0)});
 
   const std::size_t triangle_count = core_.triangle_count();
   reserve_with_headroom(compact_index_, triangle_count);
@@ -100,7 +104,8 @@ const PeriodicTriangulation& PeriodicDelaunay::triangulate(std::span<const doubl
     throw std::invalid_argument("PeriodicDelaunay: x and y differ in length");
   }
   // Triangle and vertex indices of the extended set are int32.
-  if (x.empty() || x.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max() / 8)) {
+  if (x.empty() ||
+      x.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max() / 8)) {
     throw std::invalid_argument("PeriodicDelaunay: the number of grains is out of range");
   }
   const double length = box.length, height = box.height;
@@ -134,9 +139,13 @@ const PeriodicTriangulation& PeriodicDelaunay::triangulate(std::span<const doubl
     core_.keys.resize(n);
     reserve_with_headroom(vertex_of_grain_, grain_count);
     vertex_of_grain_.resize(grain_count);
+    reserve_with_headroom(core_.cells, n);
+    core_.cells.resize(n);
+    core_.cell_count = sorter_.cell_count();
     for (std::size_t s = 0; s < n; ++s) {
       core_.points[s] = extended_points_[order_[s]];
       core_.keys[s] = extended_keys_[order_[s]];
+      core_.cells[s] = sorter_.cell_of(order_[s]);
       if (order_[s] < static_cast<std::int32_t>(grain_count)) {
         vertex_of_grain_[order_[s]] = static_cast<std::int32_t>(s);
       }
@@ -145,17 +154,20 @@ const PeriodicTriangulation& PeriodicDelaunay::triangulate(std::span<const doubl
     const double point_extent = std::nextafter(std::max(length, height) + 2.0 * margin,
                                                std::numeric_limits<double>::infinity());
     const delaunay_detail::PeriodicGeometry geometry{
-        core_.points.data(), core_.keys.data(),  grains_.data(),
-        {length, 0.0},       {box.offset, height}, coordinate_error_,
+        core_.points.data(),
+        core_.keys.data(),
+        grains_.data(),
+        {length, 0.0},
+        {box.offset, height},
+        coordinate_error_,
         predicates::static_bounds(point_extent, coordinate_error_)};
     core_.triangulate(geometry);
     if (!core_.duplicates.empty()) {
       const std::int64_t a = core_.keys[core_.duplicates[0]];
       const std::int64_t b = core_.keys[core_.duplicate_of[0]];
-      throw std::invalid_argument("PeriodicDelaunay: grains " +
-                                  std::to_string(PeriodicKey::grain(a)) + " and " +
-                                  std::to_string(PeriodicKey::grain(b)) +
-                                  " coincide (as periodic images)");
+      throw std::invalid_argument(
+          "PeriodicDelaunay: grains " + std::to_string(PeriodicKey::grain(a)) + " and " +
+          std::to_string(PeriodicKey::grain(b)) + " coincide (as periodic images)");
     }
     const double extent = sound_extent(box);
     // Slack for the rounding of circumcentres and of ghost coordinates.
@@ -192,8 +204,15 @@ void PeriodicDelaunay::build_extended_set(const LeesEdwardsBox& box, double marg
   // Every image grain + i (L, 0) + j (offset, H) whose rounded position falls in
   // [-m, L + m) x [-m, H + m); the loops run one beyond the range and the test decides.
   coordinate_error_ = 0.0;
+  // With a margin below both sides, a grain at least m inside every edge has no image in the
+  // region: for j = 0 the images x -+ L fall beyond [-m, L + m), for j = -+1 so do y -+ H.
+  const bool thin_margin = margin < length && margin < height;
   for (std::int32_t g = 0; g < grain_count; ++g) {
     const Point2 p = grains_[g];
+    if (thin_margin && p.x >= margin && p.x < length - margin && p.y >= margin &&
+        p.y < height - margin) {
+      continue;
+    }
     const int j_low = static_cast<int>(std::floor((-margin - p.y) / height));
     const int j_high = static_cast<int>(std::ceil((height + margin - p.y) / height));
     for (int j = j_low; j <= j_high; ++j) {
@@ -235,9 +254,9 @@ double PeriodicDelaunay::sound_extent(const LeesEdwardsBox& box) {
   // Delaunay triangle of the infinite periodic set; if all of them are, the star of every real
   // grain is its true periodic star.
   const double length = box.length, height = box.height;
-  const std::vector<std::int64_t>& keys = core_.keys;
-  reserve_with_headroom(triangle_of_grain_, grains_.size());
-  triangle_of_grain_.resize(grains_.size());
+  const std::size_t grain_count = grains_.size();
+  reserve_with_headroom(triangle_of_grain_, grain_count);
+  triangle_of_grain_.resize(grain_count);
   double extent = 0.0;
   const auto triangle_count = static_cast<std::int32_t>(core_.triangle_count());
   for (std::int32_t t = 0; t < triangle_count; ++t) {
@@ -247,9 +266,9 @@ double PeriodicDelaunay::sound_extent(const LeesEdwardsBox& box) {
       const std::int32_t v = core_.vertex(t, k);
       if (v == kInfinite) {
         infinite = true;
-      } else if (PeriodicKey::is_real(keys[v])) {
+      } else if (order_[v] < static_cast<std::int32_t>(grain_count)) {  // a real grain
         has_real = true;
-        triangle_of_grain_[PeriodicKey::grain(keys[v])] = t;
+        triangle_of_grain_[order_[v]] = t;
       }
     }
     if (!has_real) continue;
@@ -261,12 +280,17 @@ double PeriodicDelaunay::sound_extent(const LeesEdwardsBox& box) {
     const double twice_area = 2.0 * (bx * cy - by * cx);
     if (!(twice_area > 0.0)) return std::numeric_limits<double>::infinity();
     const double b2 = bx * bx + by * by, c2 = cx * cx + cy * cy;
-    const double ux = (cy * b2 - by * c2) / twice_area;
-    const double uy = (bx * c2 - cx * b2) / twice_area;
-    const double radius = std::sqrt(ux * ux + uy * uy);
+    const double inverse = 1.0 / twice_area;
+    const double ux = (cy * b2 - by * c2) * inverse;
+    const double uy = (bx * c2 - cx * b2) * inverse;
+    const double radius2 = ux * ux + uy * uy;
     const double centre_x = a.x + ux, centre_y = a.y + uy;
-    extent = std::max({extent, radius - centre_x, centre_x + radius - length, radius - centre_y,
-                       centre_y + radius - height});
+    // Most disks lie inside the cell, where they cannot raise the extent above 0: the square root
+    // is taken only for those that reach an edge.
+    const double room =
+        std::min(std::min(centre_x, length - centre_x), std::min(centre_y, height - centre_y));
+    if (room > 0.0 && room * room > radius2 * (1.0 + 1e-12)) continue;
+    extent = std::max(extent, std::sqrt(radius2) - room);
   }
   return extent;
 }
@@ -295,9 +319,10 @@ std::int32_t PeriodicDelaunay::resolve_neighbor(std::int32_t t, int k) const {
     return v == kInfinite ? std::int64_t{-1} : keys[v];
   };
   std::int32_t across = core_.neighbor(t, k);
-  const bool touches_real = !core_.is_infinite(across) && (PeriodicKey::is_real(key_of(across, 0)) ||
-                                                           PeriodicKey::is_real(key_of(across, 1)) ||
-                                                           PeriodicKey::is_real(key_of(across, 2)));
+  const bool touches_real =
+      !core_.is_infinite(across) &&
+      (PeriodicKey::is_real(key_of(across, 0)) || PeriodicKey::is_real(key_of(across, 1)) ||
+       PeriodicKey::is_real(key_of(across, 2)));
   if (!touches_real) {
     // Neither end of the shared edge is real (else `across` would touch it): translate the edge so
     // that its first end is, and find the triangle on its far side (it holds the edge reversed).
@@ -315,9 +340,8 @@ std::int32_t PeriodicDelaunay::resolve_neighbor(std::int32_t t, int k) const {
   std::int32_t kept = across;
   if (!PeriodicKey::is_real(lowest)) {
     const std::int64_t shift = PeriodicKey::shift_to_real(lowest);
-    const std::array<std::int64_t, 3> wanted = {key_of(across, 0) + shift,
-                                                key_of(across, 1) + shift,
-                                                key_of(across, 2) + shift};
+    const std::array<std::int64_t, 3> wanted = {
+        key_of(across, 0) + shift, key_of(across, 1) + shift, key_of(across, 2) + shift};
     kept = find_around_grain(PeriodicKey::grain(lowest), [&](std::int32_t c) {
       for (const std::int64_t w : wanted) {
         if (w != key_of(c, 0) && w != key_of(c, 1) && w != key_of(c, 2)) return false;
@@ -340,8 +364,8 @@ void PeriodicDelaunay::extract() {
   reserve_with_headroom(kept_, 2 * grain_count);
   for (std::int32_t t = 0; t < triangle_count; ++t) {
     if (core_.is_infinite(t)) continue;
-    const std::int64_t lowest = std::min(
-        {keys[core_.vertex(t, 0)], keys[core_.vertex(t, 1)], keys[core_.vertex(t, 2)]});
+    const std::int64_t lowest =
+        std::min({keys[core_.vertex(t, 0)], keys[core_.vertex(t, 1)], keys[core_.vertex(t, 2)]});
     if (!PeriodicKey::is_real(lowest)) continue;
     kept_index_[t] = static_cast<std::int32_t>(kept_.size());
     kept_.push_back(t);

@@ -1,8 +1,8 @@
 #pragma once
 // Delaunay triangulations of grain centres: `Delaunay2D` for a plain planar point set and
-// `PeriodicDelaunay` for one frame of the Lees–Edwards cell. Both insert the points by Bowyer–Watson
-// in a Hilbert order with exact predicates (kernels/predicates.h) and keep every buffer from call to
-// call, so a frame after the first of a similar size allocates nothing.
+// `PeriodicDelaunay` for one frame of the Lees–Edwards cell. Both insert the points by
+// Bowyer–Watson in a Hilbert order with exact predicates (kernels/predicates.h) and keep every
+// buffer from call to call, so a frame after the first of a similar size allocates nothing.
 #include <array>
 #include <cstdint>
 #include <span>
@@ -94,11 +94,11 @@ class PeriodicDelaunay {
   std::vector<Point2> extended_points_;
   std::vector<std::int64_t> extended_keys_;
   std::vector<PeriodicImage> extended_images_;
-  std::vector<std::int32_t> order_;             // insertion position -> extended index
-  std::vector<std::int32_t> vertex_of_grain_;   // grain -> insertion position of its real point
-  std::vector<std::int32_t> triangle_of_grain_; // grain -> a triangle around its real point
-  std::vector<std::int32_t> kept_index_;        // core triangle -> index in the result, or -1
-  std::vector<std::int32_t> kept_;              // result index -> core triangle
+  std::vector<std::int32_t> order_;              // insertion position -> extended index
+  std::vector<std::int32_t> vertex_of_grain_;    // grain -> insertion position of its real point
+  std::vector<std::int32_t> triangle_of_grain_;  // grain -> a triangle around its real point
+  std::vector<std::int32_t> kept_index_;         // core triangle -> index in the result, or -1
+  std::vector<std::int32_t> kept_;               // result index -> core triangle
   std::vector<std::array<std::int32_t, 3>> extended_triangles_;
   PeriodicTriangulation result_;
   double coordinate_error_ = 0.0;

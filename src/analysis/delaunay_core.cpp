@@ -11,8 +11,6 @@ namespace {
 
 // For k in 0..2: kNext[k] = (k + 1) % 3 and kNext[k + 1] = (k + 2) % 3.
 constexpr std::array<int, 4> kNext = {1, 2, 0, 1};
-// The walk's first edge from two random bits (a slight bias towards edge 0 is harmless).
-constexpr std::array<int, 4> kFirstEdge = {0, 1, 2, 0};
 
 // True when p lies strictly between u and w, all three on one line.
 bool strictly_between(Point2 p, Point2 u, Point2 w) {
@@ -20,7 +18,9 @@ bool strictly_between(Point2 p, Point2 u, Point2 w) {
   return std::min(u.y, w.y) < p.y && p.y < std::max(u.y, w.y);
 }
 
-constexpr std::int32_t handle(std::int32_t triangle, int slot) { return 4 * triangle + slot; }
+constexpr std::int32_t handle(std::int32_t triangle, int slot) {
+  return 4 * triangle + slot;
+}
 
 // The coordinates stored for the infinite vertex: every filter on them fails.
 constexpr Point2 kNowhere{std::numeric_limits<double>::quiet_NaN(),
@@ -50,8 +50,8 @@ int PeriodicGeometry::orient_slow(std::int32_t a, std::int32_t b, std::int32_t c
     const double d = predicates::orient2d(points[a], points[b], points[c]);
     return (d > 0.0) - (d < 0.0);
   }
-  const int s = predicates::orient2d_sign_filtered(points[a], points[b], points[c],
-                                                   coordinate_error);
+  const int s =
+      predicates::orient2d_sign_filtered(points[a], points[b], points[c], coordinate_error);
   if (s != 0) return s;
   return predicates::orient2d_sign(exact(a), exact(b), exact(c));
 }
@@ -83,6 +83,9 @@ void TriangulationCore::triangulate(const Geometry& geometry) {
   if (vertices_.size() < max_triangles) vertices_.resize(max_triangles, TriangleVertices{});
   reserve_with_headroom(edge_starting_at_, n + 1);
   edge_starting_at_.resize(n + 1);
+  const std::size_t hint_cells = cells.size() == n ? cell_count : 0;
+  reserve_with_headroom(cell_triangle_, hint_cells);
+  cell_triangle_.assign(hint_cells, -1);
   // Cavities hold a handful of triangles; the scratch arrays start large enough for the rare big
   // one and double when full.
   if (cavity_.size() < 1024) cavity_.resize(1024);
@@ -113,8 +116,7 @@ bool TriangulationCore::start(const Geometry& geometry) {
   if (turn < 0) std::swap(b, c);
   // (0, b, c) and the three infinite triangles beyond its edges:
   // 1 = (c, b, inf), 2 = (0, c, inf), 3 = (b, 0, inf).
-  const std::int32_t v[4][3] = {{0, b, c}, {c, b, kInfinite}, {0, c, kInfinite},
-                                {b, 0, kInfinite}};
+  const std::int32_t v[4][3] = {{0, b, c}, {c, b, kInfinite}, {0, c, kInfinite}, {b, 0, kInfinite}};
   const std::int32_t across[4][3] = {{handle(1, 2), handle(2, 2), handle(3, 2)},
                                      {handle(3, 1), handle(2, 0), handle(0, 0)},
                                      {handle(1, 1), handle(3, 0), handle(0, 1)},
@@ -136,39 +138,57 @@ template <class Geometry>
 std::int32_t TriangulationCore::locate(const Geometry& geometry, std::int32_t p,
                                        std::int32_t& duplicate) {
   // Visibility walk from the last new triangle: cross any edge that has p strictly beyond it. The
-  // edge tested first is random, which makes the walk terminate on any triangulation.
+  // order of the two candidate edges is random, which makes the walk terminate on any
+  // triangulation.
   const Triangle* const triangles = triangles_.data();
   const Point2 q = points[p];
   std::int32_t t = last_triangle_;
-  std::int32_t previous = -1;
-  for (;;) {
-    const Triangle& tri = triangles[t];
-    const int first_edge = kFirstEdge[next_random() & 3u];
-    std::int32_t next = -1;
-    for (int e = 0; e < 3; ++e) {
-      const int k = first_edge + e > 2 ? first_edge + e - 3 : first_edge + e;
-      const std::int32_t across = tri.across[k] >> 2;
-      if (across == previous) continue;  // p is on this side: that is why we came in
-      const Point2 a = tri.corner[kNext[k]], b = tri.corner[kNext[k + 1]];
-      const double d = predicates::orient2d_determinant(a, b, q);
-      const bool beyond =
-          d < -geometry.bounds.orient ||
-          (d <= geometry.bounds.orient &&
-           geometry.orient_slow(vertices_[t].index[kNext[k]], vertices_[t].index[kNext[k + 1]],
-                                p) < 0);
-      if (beyond) {
-        next = across;
-        break;
-      }
+  if (!cell_triangle_.empty()) {
+    // Start from the last triangle made in p's cell if it is nearer than the last one made at all
+    // (BRIO rounds revisit cells that earlier rounds already refined). Slots get reused, so the
+    // hint may now be any triangle, possibly infinite: then it is not used.
+    const std::int32_t hint = cell_triangle_[cells[p]];
+    if (hint >= 0) {
+      const Point2 h = triangles[hint].corner[0], l = triangles[t].corner[0];
+      const double hint_distance = (h.x - q.x) * (h.x - q.x) + (h.y - q.y) * (h.y - q.y);
+      const double last_distance = (l.x - q.x) * (l.x - q.x) + (l.y - q.y) * (l.y - q.y);
+      const Triangle& candidate = triangles[hint];
+      const bool finite = !std::isnan(candidate.corner[0].x) &&
+                          !std::isnan(candidate.corner[1].x) && !std::isnan(candidate.corner[2].x);
+      if (finite && hint_distance < last_distance) t = hint;
     }
-    if (next < 0) break;
-    previous = t;
-    t = next;
+  }
+  // Is p strictly beyond edge k of triangle t (the edge opposite vertex k)?
+  const auto beyond = [&](std::int32_t t, int k) {
+    const Triangle& tri = triangles[t];
+    const double d =
+        predicates::orient2d_determinant(tri.corner[kNext[k]], tri.corner[kNext[k + 1]], q);
+    if (d < -geometry.bounds.orient) return true;
+    if (d > geometry.bounds.orient) return false;
+    return geometry.orient_slow(vertices_[t].index[kNext[k]], vertices_[t].index[kNext[k + 1]], p) <
+           0;
+  };
+  // First triangle: any of its three edges; afterwards only the two other than the one just
+  // crossed (p is known to lie on its inner side), in random order.
+  int entry = -1;
+  for (int k = 0; k < 3; ++k) {
+    if (beyond(t, k)) {
+      entry = k;
+      break;
+    }
+  }
+  while (entry >= 0) {
+    const std::int32_t handle_across = triangles[t].across[entry];
+    t = handle_across >> 2;
     const Triangle& entered = triangles[t];
     if (std::isnan(entered.corner[0].x) || std::isnan(entered.corner[1].x) ||
         std::isnan(entered.corner[2].x)) {
       return t;  // p is outside the hull, beyond this hull edge
     }
+    const int slot = handle_across & 3;  // the crossed edge, seen from t
+    const bool swap = next_random() & 1u;
+    const int first = kNext[slot + (swap ? 1 : 0)], second = kNext[slot + (swap ? 0 : 1)];
+    entry = beyond(t, first) ? first : (beyond(t, second) ? second : -1);
   }
   for (int k = 0; k < 3; ++k) {
     const Point2 corner = triangles[t].corner[k];
@@ -337,6 +357,7 @@ void TriangulationCore::insert(const Geometry& geometry, std::int32_t p) {
       break;
     }
   }
+  if (!cell_triangle_.empty()) cell_triangle_[cells[p]] = last_triangle_;
 }
 
 template void TriangulationCore::triangulate<PlanarGeometry>(const PlanarGeometry&);

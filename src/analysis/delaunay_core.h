@@ -3,8 +3,8 @@
 // triangulations. Internal to src/analysis.
 //
 // Triangles live in one flat array of 64-byte records, one cache line each: the coordinates of the
-// three vertices (counter-clockwise), and for each edge k (opposite vertex k) an edge handle 4 u + m
-// meaning "triangle u, where this edge is opposite u's vertex m", so crossing an edge needs no
+// three vertices (counter-clockwise), and for each edge k (opposite vertex k) an edge handle 4 u +
+// m meaning "triangle u, where this edge is opposite u's vertex m", so crossing an edge needs no
 // search. Carrying the coordinates saves the walk and the cavity search a dependent load per
 // triangle, which is what their time goes to once the triangulation outgrows L1. The vertex indices
 // sit in a parallel array, read only when a triangle changes or a test is undecided.
@@ -52,11 +52,11 @@ struct PlanarGeometry {
 /// vertex v is grain + i (L, 0) + j (offset, H), with grain and (i, j) read from its key. The
 /// filters are widened by the rounding error; the exact stage works on the exact images.
 struct PeriodicGeometry {
-  const Point2* points;          ///< rounded coordinates, per vertex
-  const std::int64_t* keys;      ///< PeriodicKey encoding, per vertex
-  const Point2* grains;          ///< the real grains' exact coordinates
-  Point2 lattice_u, lattice_w;   ///< (L, 0) and (offset, H)
-  double coordinate_error;       ///< bound on |rounded - exact| over all vertices
+  const Point2* points;             ///< rounded coordinates, per vertex
+  const std::int64_t* keys;         ///< PeriodicKey encoding, per vertex
+  const Point2* grains;             ///< the real grains' exact coordinates
+  Point2 lattice_u, lattice_w;      ///< (L, 0) and (offset, H)
+  double coordinate_error;          ///< bound on |rounded - exact| over all vertices
   predicates::StaticBounds bounds;  ///< for the extent of all points and coordinate_error
 
   int orient(std::int32_t a, std::int32_t b, std::int32_t c) const {
@@ -110,6 +110,10 @@ class TriangulationCore {
   std::vector<Point2> points;
   /// Symbolic-perturbation priority of each point; distinct for distinct points.
   std::vector<std::int64_t> keys;
+  /// Optional locality hint: a grid cell per point (cells.size() == points.size()) and the number
+  /// of cells. The walk then also considers the last triangle made in the point's cell.
+  std::vector<std::uint32_t> cells;
+  std::size_t cell_count = 0;
   /// Points not inserted because they coincide with an earlier point: (point, existing vertex).
   std::vector<std::int32_t> duplicates, duplicate_of;
 
@@ -129,9 +133,9 @@ class TriangulationCore {
 
  private:
   struct alignas(64) Triangle {
-    Point2 corner[3];         // vertex coordinates; NaN for the infinite vertex
-    std::int32_t across[3];   // edge handles, see above
-    std::uint32_t mark;       // == the current stamp while in the cavity being built
+    Point2 corner[3];        // vertex coordinates; NaN for the infinite vertex
+    std::int32_t across[3];  // edge handles, see above
+    std::uint32_t mark;      // == the current stamp while in the cavity being built
   };
   static_assert(sizeof(Triangle) == 64);
   struct TriangleVertices {
@@ -167,12 +171,14 @@ class TriangulationCore {
     return random_state_;
   }
 
-  std::vector<Triangle> triangles_;          // [0, triangle_count_) in use
+  std::vector<Triangle> triangles_;         // [0, triangle_count_) in use
   std::vector<TriangleVertices> vertices_;  // parallel to triangles_
   std::size_t triangle_count_ = 0;
-  std::vector<std::int32_t> cavity_;      // scratch, used up to a count kept in insert()
-  std::vector<BoundaryEdge> boundary_;  // scratch, likewise
-  std::vector<std::int32_t> edge_starting_at_;  // per vertex (+1, slot 0 for infinity): new triangle
+  std::vector<std::int32_t> cavity_;         // scratch, used up to a count kept in insert()
+  std::vector<BoundaryEdge> boundary_;       // scratch, likewise
+  std::vector<std::int32_t> cell_triangle_;  // per cell: a triangle made there this frame, or -1
+  std::vector<std::int32_t>
+      edge_starting_at_;  // per vertex (+1, slot 0 for infinity): new triangle
   std::uint32_t stamp_ = 0;
   std::uint32_t random_state_ = 0x9e3779b9u;
   std::int32_t last_triangle_ = 0;

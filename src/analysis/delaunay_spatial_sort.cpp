@@ -10,10 +10,7 @@
 namespace shearcell::delaunay_detail {
 namespace {
 
-#ifndef KROUNDS
-#define KROUNDS 6
-#endif
-constexpr int kRounds = KROUNDS;
+constexpr int kRounds = 6;  // the first round then holds 1/64 of the points
 
 // Position of cell (x, y) along the Hilbert curve of a side x side grid (side a power of two),
 // which runs from (0, 0) to (side - 1, 0): at each level, pick the quadrant, then rotate the
@@ -61,12 +58,15 @@ void HilbertGridSort::sort(std::span<const Point2> points, Point2 lower, Point2 
   const std::size_t n = points.size();
   const double width = std::max(upper.x - lower.x, 0.0);
   const double height = std::max(upper.y - lower.y, 0.0);
-  // About two points per cell, cells about square: 2^(a + b) ~ n / 2 and 2^(a - b) ~ width / height.
+  // About two points per cell, cells about square: 2^(a + b) ~ n / 2 and 2^(a - b) ~ width /
+  // height.
   const double log2_cells = std::log2(std::max(1.0, static_cast<double>(n) / 2.0));
   const double log2_aspect =
       (width > 0.0 && height > 0.0) ? std::clamp(std::log2(width / height), -16.0, 16.0) : 0.0;
-  const int log2_x = std::clamp(static_cast<int>(std::lround(0.5 * (log2_cells + log2_aspect))), 0, 12);
-  const int log2_y = std::clamp(static_cast<int>(std::lround(0.5 * (log2_cells - log2_aspect))), 0, 12);
+  const int log2_x =
+      std::clamp(static_cast<int>(std::lround(0.5 * (log2_cells + log2_aspect))), 0, 12);
+  const int log2_y =
+      std::clamp(static_cast<int>(std::lround(0.5 * (log2_cells - log2_aspect))), 0, 12);
   if (log2_x != log2_x_ || log2_y != log2_y_) build_curve(log2_x, log2_y);
 
   const std::uint32_t cells_x = 1u << log2_x, cells_y = 1u << log2_y;
@@ -74,6 +74,8 @@ void HilbertGridSort::sort(std::span<const Point2> points, Point2 lower, Point2 
   const double scale_y = height > 0.0 ? cells_y / height : 0.0;
   reserve_with_headroom(point_position_, n);
   point_position_.resize(n);
+  reserve_with_headroom(point_cell_, n);
+  point_cell_.resize(n);
   // Biased randomized insertion order (Amenta, Choi, Rote 2003): rounds of doubling size, each in
   // curve order. Early rounds span the whole set coarsely, so later points refine small triangles
   // instead of growing a frontier of long ones. A point's round comes from a hash of its index.
@@ -91,9 +93,10 @@ void HilbertGridSort::sort(std::span<const Point2> points, Point2 lower, Point2 
     hash *= 0x85ebca77u;
     hash ^= hash >> 13;
     const int round = rounds - 1 - std::min(std::countr_zero(hash | (1u << 31)), rounds - 1);
+    const std::uint32_t cell = cy * cells_x + cx;
+    point_cell_[i] = cell;
     const std::uint32_t position =
-        static_cast<std::uint32_t>(round * cells) +
-        curve_position_[static_cast<std::size_t>(cy) * cells_x + cx];
+        static_cast<std::uint32_t>(round * cells) + curve_position_[cell];
     point_position_[i] = position;
     ++bucket_start_[position + 1];
   }

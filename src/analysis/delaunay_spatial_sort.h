@@ -18,13 +18,17 @@ class HilbertGridSort {
   /// two points per cell; the curve of a given grid shape is computed once and kept.
   void sort(std::span<const Point2> points, Point2 lower, Point2 upper,
             std::vector<std::int32_t>& order);
+  /// The grid cell (row-major) of input point i in the last sort, and the number of cells.
+  std::uint32_t cell_of(std::size_t i) const { return point_cell_[i]; }
+  std::size_t cell_count() const { return curve_position_.size(); }
 
  private:
   void build_curve(int log2_x, int log2_y);
 
   int log2_x_ = -1, log2_y_ = -1;
   std::vector<std::uint32_t> curve_position_;  // per cell (row-major): position along the curve
-  std::vector<std::uint32_t> point_position_;  // per point: its cell's curve position
+  std::vector<std::uint32_t> point_position_;  // per point: its round and cell's curve position
+  std::vector<std::uint32_t> point_cell_;      // per point: its cell
   std::vector<std::uint32_t> bucket_start_;    // per curve position: first slot in `order`
 };
 

@@ -95,7 +95,7 @@ std::vector<KeySpec> make_keys() {
       optional_real(SHEARCELL_KEY(flow, shear_rate), between(0, 1e9), "gamma_dot",
                     "constant volume only: the shear rate gamma_dot (user time unit)"),
       real(SHEARCELL_KEY(flow, servo_gain), between(1e-6, 1), "k_p t_i",
-           "pressure servo gain k_p t_i in dH/dt / H = k_p (sigma_yy - P) / P"),
+           "pressure servo gain k_p t_i in dH/dt / H = k_p (sigma_yy - P) / P, at stiffness 1000 (scaled by 1000 / stiffness)"),
       real(SHEARCELL_KEY(flow, servo_filter), between(0.1, 1000), "tau/t_c",
            "filter time of the servo's sigma_yy, in shortest contact durations"),
 

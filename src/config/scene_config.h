@@ -33,7 +33,9 @@ struct FlowConfig {
   bool pressure_control = true;   ///< false: constant volume
   std::optional<double> packing_fraction;  ///< constant-volume scenes: target packing
   std::optional<double> shear_rate;        ///< constant-volume scenes: gamma_dot (user time unit)
-  double servo_gain = 2e-3;       ///< k_p t_i in dH/dt / H = k_p (sigma_yy - P) / P
+  /// k_p t_i in dH/dt / H = k_p (sigma_yy - P) / P at stiffness 1000; the engine scales it by
+  /// 1000 / stiffness so the servo relaxes in the same time (about 0.2 t_i) at any stiffness.
+  double servo_gain = 1e-2;
   double servo_filter = 5.0;      ///< sigma_yy filter time, in shortest contact durations
 };
 

@@ -22,10 +22,19 @@ Scene resolve_scene(const SceneConfig& config) {
   const double mean_area = std::numbers::pi / 4.0 * (1.0 + p * p / 3.0);  // pi/4 <d^2>
   const bool pressure = config.flow.pressure_control;
   if (pressure) {
-    s.height = config.cell.height;
-    s.length = config.cell.aspect * config.cell.height;
-    s.grain_count = g.count ? *g.count
-                            : std::max<std::int64_t>(2, std::llround(0.8 * s.length * s.height / mean_area));
+    if (g.count) {
+      // The preparation compresses the grains to P, near packing 0.8, in a cell of the configured
+      // shape: with the count given, it (not cell.height) sets the size of that cell.
+      s.grain_count = *g.count;
+      s.height =
+          std::sqrt(static_cast<double>(s.grain_count) * mean_area / 0.8 / config.cell.aspect);
+      s.length = config.cell.aspect * s.height;
+    } else {
+      s.height = config.cell.height;
+      s.length = config.cell.aspect * config.cell.height;
+      s.grain_count =
+          std::max<std::int64_t>(2, std::llround(0.8 * s.length * s.height / mean_area));
+    }
     s.shear_rate = config.flow.inertial_number;
   } else {
     const double phi = *config.flow.packing_fraction;
@@ -40,10 +49,26 @@ Scene resolve_scene(const SceneConfig& config) {
       s.grain_count = std::max<std::int64_t>(2, std::llround(phi * s.length * s.height / mean_area));
     }
     s.shear_rate = *config.flow.shear_rate * s.units.time;
+    // The run ends after shearing run.steady_strain and run.measure_strain: without shear, never.
+    if (!(s.shear_rate > 0)) {
+      std::ostringstream m;
+      m << "flow.shear_rate = " << *config.flow.shear_rate
+        << " never accumulates the strain that run.steady_strain and run.measure_strain count, so "
+           "the run would not end: allowed gamma_dot > 0";
+      throw InputError(m.str());
+    }
   }
 
   SimulationParameters& sp = s.simulation;
   const ContactConfig& c = config.contact;
+  // Elastic frictionless grains dissipate nothing: shear heats them without bound, there is no
+  // steady state, and under pressure control the cell grows for ever.
+  if (c.restitution >= 1.0 && c.friction == 0.0) {
+    throw InputError(
+        "contact.restitution = 1 with contact.friction = 0 dissipates no energy: the shear heats "
+        "the grains without bound and the flow has no steady state (under pressure control the "
+        "cell grows for ever); allowed: contact.restitution < 1 or contact.friction > 0");
+  }
   sp.law = make_contact_parameters(c.stiffness, c.restitution, c.friction, c.tangential_stiffness);
   sp.friction = c.friction > 0;
   sp.precision = config.run.precision == "mixed" ? Precision::Mixed : Precision::Double;
@@ -55,7 +80,10 @@ Scene resolve_scene(const SceneConfig& config) {
   sp.sort_interval = config.neighbor.sort_interval;
   // Ten stress samples per contact duration feed the servo filter.
   sp.sample_interval = std::max<std::int64_t>(1, std::llround(0.1 / config.run.timestep));
-  sp.servo_gain = config.flow.servo_gain;
+  // The packing resists a strain with a stress of order k_n / 2: scaling the gain by 1000 / k_n keeps
+  // the servo's relaxation time, 1 / (k_p k_n / 2), at any stiffness (0.2 t_i at the defaults), well
+  // above the contact duration, so the explicit update stays stable.
+  sp.servo_gain = config.flow.servo_gain * 1000.0 / c.stiffness;
   sp.servo_filter_time = config.flow.servo_filter * s.shortest_contact;
   sp.target_packing = pressure ? 0.8 : *config.flow.packing_fraction;
   s.observable_steps = std::max<std::int64_t>(
@@ -64,15 +92,39 @@ Scene resolve_scene(const SceneConfig& config) {
                                         static_cast<double>(sp.sample_interval)));
   s.msd_steps = std::max<std::int64_t>(1, std::llround(1.0 / config.run.timestep));
 
-  // The neighbour stencil needs 4 x 3 cells of one list radius; the servo may shrink H a little.
+  // The neighbour stencil needs 4 x 3 cells of one list radius. Under pressure control the cell
+  // is not the target: soft contacts let P compress the grains past the packing 0.8 the grain count
+  // assumes (measured: about 0.78 + 2 P / k_n during the isotropic preparation, so 0.98 at
+  // k_n = 10 P), and the servo may shrink H a little more. The margin on each side assumes the
+  // packing reaches 0.84 + 3 P / k_n, and at least 10 %.
   const double list_radius = 2.0 * (0.5 * (1.0 + p)) + sp.skin;
-  const double shrink_margin = 0.9;
-  if (s.length * shrink_margin < 4.0 * list_radius || s.height * shrink_margin < 3.0 * list_radius) {
+  const double densest = 0.84 + 3.0 / c.stiffness;
+  const double shrink_margin = pressure ? std::min(0.9, std::sqrt(0.8 / densest)) : 0.9;
+  const double min_height =
+      std::max(3.0 * list_radius, 4.0 * list_radius / config.cell.aspect) / shrink_margin;
+  if (s.height < min_height) {
     std::ostringstream m;
-    m << "cell.height = " << config.cell.height << " (with cell.aspect = " << config.cell.aspect
-      << ") is too small: the cell must be at least " << 3.0 * list_radius / shrink_margin
-      << " d high and " << 4.0 * list_radius / shrink_margin
-      << " d long (3 and 4 neighbour-list radii of largest diameter + neighbor.skin)";
+    const char* soft = shrink_margin < 0.9
+                           ? ", with room for the soft contacts of contact.stiffness to "
+                             "compress the packing"
+                           : "";
+    if (g.count) {
+      // The count sets the size of the cell.
+      const double min_count = (pressure ? 0.8 : *config.flow.packing_fraction) *
+                               config.cell.aspect * min_height * min_height / mean_area;
+      m << "grains.count = " << *g.count << " (with cell.aspect = " << config.cell.aspect
+        << ") makes a cell of " << s.height << " d x " << s.length
+        << " d, too small for the neighbour stencil: allowed N >= " << std::ceil(min_count)
+        << " (a cell at least " << min_height << " d high and " << config.cell.aspect * min_height
+        << " d long: 3 and 4 neighbour-list radii of largest diameter + neighbor.skin" << soft
+        << ")";
+    } else {
+      m << "cell.height = " << config.cell.height << " (with cell.aspect = " << config.cell.aspect
+        << ") is too small: the cell must be at least " << min_height << " d high and "
+        << config.cell.aspect * min_height
+        << " d long (3 and 4 neighbour-list radii of largest diameter + neighbor.skin" << soft
+        << ")";
+    }
     throw InputError(m.str());
   }
   return s;

@@ -1,0 +1,146 @@
+// Delaunay of one periodic Lees–Edwards frame of 14,560 grains: ours against CGAL's
+// Delaunay_triangulation_2 (Epick) inserting the same real + ghost points as one range (CGAL
+// sorts them spatially). Run on one core, e.g.
+//   taskset -c 0 bench_delaunay_cgal --benchmark_repetitions=5 --benchmark_report_aggregates_only
+//
+// The frame is a jittered triangular lattice (130 x 112 sites, spacing 1, each site shaken by up to
+// +-0.15 per axis), standing for a dense polydisperse packing: disks of diameter 0.95 on it fill
+// 82% of the cell. The box is sheared, offset = 0.37 L (0.41 L for the second frame).
+#include <CGAL/Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "kernels/lees_edwards.h"
+#include "src/analysis/delaunay.h"
+
+namespace {
+
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using CgalDelaunay = CGAL::Delaunay_triangulation_2<Kernel>;
+
+struct Frame {
+  std::vector<double> x, y;
+  shearcell::LeesEdwardsBox box;
+};
+
+Frame make_frame(unsigned seed, double offset_fraction) {
+  constexpr int kColumns = 130, kRows = 112;
+  Frame f;
+  f.box.length = kColumns;
+  f.box.height = kRows * std::sqrt(3.0) / 2.0;
+  f.box.offset = offset_fraction * f.box.length;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> shake(-0.15, 0.15);
+  for (int r = 0; r < kRows; ++r) {
+    for (int c = 0; c < kColumns; ++c) {
+      double x = c + 0.5 * (r % 2) + shake(rng);
+      double y = (r + 0.5) * std::sqrt(3.0) / 2.0 + shake(rng);
+      double vx = 0.0;
+      shearcell::wrap_into_cell(f.box, x, y, vx);
+      f.x.push_back(x);
+      f.y.push_back(y);
+    }
+  }
+  return f;
+}
+
+const Frame& frame(int k) {
+  static const Frame frames[2] = {make_frame(1, 0.37), make_frame(2, 0.41)};
+  return frames[k];
+}
+
+// The real + ghost points our triangulation used for frame k, as CGAL points.
+const std::vector<Kernel::Point_2>& extended_points(int k) {
+  static const std::vector<Kernel::Point_2> points[2] = {
+      [] {
+        shearcell::PeriodicDelaunay dt;
+        dt.triangulate(frame(0).x, frame(0).y, frame(0).box);
+        std::vector<Kernel::Point_2> out;
+        for (const shearcell::Point2 p : dt.extended_points()) out.emplace_back(p.x, p.y);
+        return out;
+      }(),
+      [] {
+        shearcell::PeriodicDelaunay dt;
+        dt.triangulate(frame(1).x, frame(1).y, frame(1).box);
+        std::vector<Kernel::Point_2> out;
+        for (const shearcell::Point2 p : dt.extended_points()) out.emplace_back(p.x, p.y);
+        return out;
+      }()};
+  return points[k];
+}
+
+// A new object per frame: every buffer is allocated inside the timed loop.
+void BM_PeriodicDelaunay_FirstFrame(benchmark::State& state) {
+  const Frame& f = frame(0);
+  for (auto _ : state) {
+    shearcell::PeriodicDelaunay dt;
+    benchmark::DoNotOptimize(dt.triangulate(f.x, f.y, f.box).size());
+  }
+  state.counters["grains"] = static_cast<double>(f.x.size());
+  state.counters["points"] = static_cast<double>(extended_points(0).size());
+}
+
+// One object, frames alternating: buffers reused, as in a run.
+void BM_PeriodicDelaunay_ReusedFrame(benchmark::State& state) {
+  shearcell::PeriodicDelaunay dt;
+  dt.triangulate(frame(0).x, frame(0).y, frame(0).box);
+  dt.triangulate(frame(1).x, frame(1).y, frame(1).box);
+  int k = 0;
+  for (auto _ : state) {
+    const Frame& f = frame(k);
+    k ^= 1;
+    benchmark::DoNotOptimize(dt.triangulate(f.x, f.y, f.box).size());
+  }
+}
+
+// CGAL on the same real + ghost point set (ghost generation not timed), range insert.
+void BM_Cgal_FirstFrame(benchmark::State& state) {
+  const std::vector<Kernel::Point_2>& points = extended_points(0);
+  for (auto _ : state) {
+    CgalDelaunay dt;
+    dt.insert(points.begin(), points.end());
+    benchmark::DoNotOptimize(dt.number_of_faces());
+  }
+  state.counters["points"] = static_cast<double>(points.size());
+}
+
+// CGAL reusing one object: clear() and insert the next frame.
+void BM_Cgal_ReusedFrame(benchmark::State& state) {
+  CgalDelaunay dt;
+  int k = 0;
+  for (auto _ : state) {
+    dt.clear();
+    dt.insert(extended_points(k).begin(), extended_points(k).end());
+    k ^= 1;
+    benchmark::DoNotOptimize(dt.number_of_faces());
+  }
+}
+
+// Our planar triangulation of the same real + ghost set: the core alone, without the periodic
+// ghosts, soundness check and extraction.
+void BM_Delaunay2D_SameExtendedPoints(benchmark::State& state) {
+  std::vector<double> x, y;
+  for (const Kernel::Point_2& p : extended_points(0)) {
+    x.push_back(p.x());
+    y.push_back(p.y());
+  }
+  shearcell::Delaunay2D dt;
+  for (auto _ : state) {
+    dt.triangulate(x, y);
+    benchmark::DoNotOptimize(dt.triangles().size());
+  }
+}
+
+BENCHMARK(BM_PeriodicDelaunay_FirstFrame)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Cgal_FirstFrame)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PeriodicDelaunay_ReusedFrame)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Cgal_ReusedFrame)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Delaunay2D_SameExtendedPoints)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
