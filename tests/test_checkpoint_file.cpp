@@ -1,6 +1,8 @@
 // checkpoint.h5: bit-exact round trips, atomic replacement, and clear refusals of every kind of
 // bad file (truncated, corrupted, foreign, not HDF5, missing).
 #include <gtest/gtest.h>
+
+#include "io_test_directory.h"
 #include <unistd.h>
 
 #include <bit>
@@ -18,23 +20,7 @@
 namespace shearcell::io {
 namespace {
 
-class CheckpointFileTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    directory_ = std::filesystem::temp_directory_path() /
-                 ("shearcell_test_checkpoint_" + std::to_string(::getpid()) + "_" + test->name());
-    std::filesystem::remove_all(directory_);
-    std::filesystem::create_directories(directory_);
-  }
-  void TearDown() override {
-    std::filesystem::remove_all(directory_);
-    EXPECT_EQ(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL), 0);
-  }
-  std::filesystem::path temp_path(const std::string& name) const { return directory_ / name; }
-
-  std::filesystem::path directory_;
-};
+using CheckpointFileTest = testing::IoTestDirectory;
 
 CheckpointData awkward_data() {
   using Limits = std::numeric_limits<double>;

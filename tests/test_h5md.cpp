@@ -2,6 +2,8 @@
 // frames in id order, observables, analysis rewrites, and a resume that reproduces an
 // uninterrupted run's datasets bit for bit.
 #include <gtest/gtest.h>
+
+#include "io_test_directory.h"
 #include <unistd.h>
 
 #include <cstring>
@@ -18,23 +20,7 @@ namespace {
 
 constexpr std::int64_t kGrains = 5;
 
-class H5mdTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    directory_ = std::filesystem::temp_directory_path() /
-                 ("shearcell_test_h5md_" + std::to_string(::getpid()) + "_" + test->name());
-    std::filesystem::remove_all(directory_);
-    std::filesystem::create_directories(directory_);
-  }
-  void TearDown() override {
-    std::filesystem::remove_all(directory_);
-    EXPECT_EQ(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL), 0);
-  }
-  std::filesystem::path temp_path(const std::string& name) const { return directory_ / name; }
-
-  std::filesystem::path directory_;
-};
+using H5mdTest = testing::IoTestDirectory;
 
 std::vector<double> diameters() {
   return {1.0, 0.9, 1.1, 0.8, 1.2};

@@ -1,6 +1,8 @@
 // The RAII layer over HDF5: handles close, datasets grow and shrink, attributes round-trip, and
 // failures become exceptions that name the file instead of HDF5 error dumps on stderr.
 #include <gtest/gtest.h>
+
+#include "io_test_directory.h"
 #include <unistd.h>
 
 #include <array>
@@ -16,24 +18,7 @@
 namespace shearcell::h5 {
 namespace {
 
-class Hdf5Test : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    directory_ = std::filesystem::temp_directory_path() /
-                 ("shearcell_test_hdf5_" + std::to_string(::getpid()) + "_" + test->name());
-    std::filesystem::remove_all(directory_);
-    std::filesystem::create_directories(directory_);
-  }
-  void TearDown() override {
-    std::filesystem::remove_all(directory_);
-    // Every test must leave no HDF5 object open.
-    EXPECT_EQ(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL), 0);
-  }
-  std::filesystem::path temp_path(const std::string& name) const { return directory_ / name; }
-
-  std::filesystem::path directory_;
-};
+using Hdf5Test = testing::IoTestDirectory;
 
 TEST_F(Hdf5Test, HandlesCloseWhenTheyGoOutOfScope) {
   {

@@ -36,7 +36,9 @@ TEST(JsonFormat, EscapesStrings) {
   EXPECT_EQ(json_quoted("say \"hi\"\\"), "\"say \\\"hi\\\"\\\\\"");
   EXPECT_EQ(json_quoted("a\nb\tc\rd\be\ff"), "\"a\\nb\\tc\\rd\\be\\ff\"");
   EXPECT_EQ(json_quoted(std::string("\x01\x1f", 2)), "\"\\u0001\\u001f\"");
-  EXPECT_EQ(json_quoted("\xce\xb3 / \x7f"), "\"\xce\xb3 / \x7f\"");
+  // UTF-8 passes through; DEL is escaped (valid JSON, and required of the TOML strings that share
+  // this quoting).
+  EXPECT_EQ(json_quoted("\xce\xb3 / \x7f"), "\"\xce\xb3 / \\u007f\"");
 }
 
 TEST(JsonFormat, NumbersRoundTripAndNonFiniteBecomesNull) {

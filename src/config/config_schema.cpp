@@ -1,5 +1,7 @@
 #include "src/config/config_schema.h"
 
+#include "src/core/quoted_string.h"
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -235,44 +237,6 @@ std::string format_real(double value, bool as_toml_float) {
   return text;
 }
 
-std::string quote_string(std::string_view text) {
-  std::string quoted = "\"";
-  for (const char character : text) {
-    const auto byte = static_cast<unsigned char>(character);
-    switch (character) {
-      case '"':
-        quoted += "\\\"";
-        break;
-      case '\\':
-        quoted += "\\\\";
-        break;
-      case '\b':
-        quoted += "\\b";
-        break;
-      case '\t':
-        quoted += "\\t";
-        break;
-      case '\n':
-        quoted += "\\n";
-        break;
-      case '\f':
-        quoted += "\\f";
-        break;
-      case '\r':
-        quoted += "\\r";
-        break;
-      default:
-        if (byte < 0x20 || byte == 0x7f) {
-          char escaped[8];
-          std::snprintf(escaped, sizeof(escaped), "\\u%04X", static_cast<unsigned>(byte));
-          quoted += escaped;
-        } else {
-          quoted += character;
-        }
-    }
-  }
-  quoted += '"';
-  return quoted;
-}
+std::string quote_string(std::string_view text) { return quoted_string(text); }
 
 }  // namespace shearcell::config_schema

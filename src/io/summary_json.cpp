@@ -10,50 +10,11 @@
 
 #include "src/core/errors.h"
 #include "src/io/atomic_file.h"
+#include "src/core/quoted_string.h"
 
 namespace shearcell::io {
 
-std::string json_quoted(std::string_view text) {
-  static constexpr char kHexDigits[] = "0123456789abcdef";
-  std::string quoted;
-  quoted.reserve(text.size() + 2);
-  quoted += '"';
-  for (char c : text) {
-    switch (c) {
-      case '"':
-        quoted += "\\\"";
-        break;
-      case '\\':
-        quoted += "\\\\";
-        break;
-      case '\b':
-        quoted += "\\b";
-        break;
-      case '\f':
-        quoted += "\\f";
-        break;
-      case '\n':
-        quoted += "\\n";
-        break;
-      case '\r':
-        quoted += "\\r";
-        break;
-      case '\t':
-        quoted += "\\t";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          quoted += "\\u00";
-          quoted += kHexDigits[(c >> 4) & 0xf];
-          quoted += kHexDigits[c & 0xf];
-        } else {
-          quoted += c;  // UTF-8 passes through unchanged, as JSON allows
-        }
-    }
-  }
-  quoted += '"';
-  return quoted;
-}
+std::string json_quoted(std::string_view text) { return quoted_string(text); }
 
 std::string json_number(double value) {
   if (!std::isfinite(value)) return "null";
