@@ -172,6 +172,7 @@ class RunDriver {
   std::int64_t row_start_step_ = 0;
   // Wall time, summed over the processes of a resumed run.
   double wall_seconds_ = 0, measure_wall_seconds_ = 0;
+  double analysis_wall_seconds_ = 0;  ///< of it, in the online analyses (measured window)
   std::int64_t measure_steps_ = 0;
   std::chrono::steady_clock::time_point wall_mark_, last_progress_, last_checkpoint_;
   std::int64_t progress_step_ = 0;
@@ -259,6 +260,7 @@ void RunDriver::visit(A& a) {
   a.integer("driver/row_start_step", row_start_step_);
   a.real("driver/wall_seconds", wall_seconds_);
   a.real("driver/measure_wall_seconds", measure_wall_seconds_);
+  a.real("driver/analysis_wall_seconds", analysis_wall_seconds_);
   a.integer("driver/measure_steps", measure_steps_);
   std::int64_t has_analysis = analysis_ != nullptr;
   a.integer("driver/has_analysis", has_analysis);
@@ -353,7 +355,11 @@ void RunDriver::measure_duties() {
   if (frames_written_ < static_cast<std::int64_t>(frame_offsets_.size()) &&
       sim_.strain >= measure_start_strain_ + frame_offsets_[frames_written_])
     write_frame();
-  if (analysis_) analysis_->after_step(sim_);
+  if (analysis_) {
+    const auto t0 = std::chrono::steady_clock::now();
+    analysis_->after_step(sim_);
+    analysis_wall_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
 }
 
 void RunDriver::on_sample(const Sample& s) {
@@ -629,8 +635,13 @@ void RunDriver::write_summary() {
   if (analysis_) {
     flush_output();
     auto writer = open_run_file();
+    const auto t0 = std::chrono::steady_clock::now();
     analysis_->report(j, *writer);
+    analysis_wall_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     writer->close();
+    // What the analyses cost: their share of the measured window's wall time.
+    j.set("analysis_wall_seconds", analysis_wall_seconds_);
+    j.set("analysis_cost_fraction", analysis_wall_seconds_ / measure_wall_seconds_);
   }
   j.write_atomically(options_.out_dir / "summary.json");
 }
