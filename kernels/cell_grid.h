@@ -2,6 +2,7 @@
 // A grid of cells over the Lees–Edwards cell, each at least one list radius wide, and the stencil
 // of cells a grain's neighbours can be in. Across the y boundary the image rows are shifted by the
 // offset, so the wrapped rows of the stencil span four columns instead of three.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -35,25 +36,46 @@ struct CellGrid {
   std::int32_t count() const { return nx * ny; }
 };
 
-/// Calls visit(cell) for every cell that may hold a grain within one cell side of a grain in cell
-/// (column, row), each once.
+/// Cells [first, last] of one grid row (row-major numbering, so their grains are contiguous in a
+/// row-major binning) and the shift that carries a grain stored there to the image the stencil
+/// means: its position seen from the stencil's centre cell is (x + shift_x, y + shift_y).
+struct StencilRange {
+  std::int32_t first, last;
+  double shift_x, shift_y;
+};
+
+/// Calls visit(range) for runs of cells that together hold every grain within one cell side of a
+/// grain in cell (column, row), each cell once: per stencil row one run, or two where the columns
+/// wrap around x. The row above the top is the image above (y + H, x + offset), the row below the
+/// bottom the image below.
 template <class Visit>
-inline void for_each_stencil_cell(const CellGrid& g, const LeesEdwardsBox& box, std::int32_t column,
-                                  std::int32_t row, Visit&& visit) {
-  auto wrap_column = [&](std::int32_t c) { return ((c % g.nx) + g.nx) % g.nx; };
+inline void for_each_stencil_range(const CellGrid& g, const LeesEdwardsBox& box, std::int32_t column,
+                                   std::int32_t row, Visit&& visit) {
+  auto floor_div = [](std::int32_t a, std::int32_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
   for (int drow = -1; drow <= 1; ++drow) {
     std::int32_t r = row + drow;
-    if (r >= 0 && r < g.ny) {
-      for (int dc = -1; dc <= 1; ++dc) visit(r * g.nx + wrap_column(column + dc));
-      continue;
+    std::int32_t first_column = column - 1, columns = 3;
+    double shift_x = 0, shift_y = 0;
+    if (r < 0 || r >= g.ny) {
+      // A grain at x in the wrapped row has its image at x + shift_x; the image columns that
+      // overlap columns (column - 1 .. column + 1) are four, since the shift is not a whole cell.
+      shift_x = r >= g.ny ? box.offset : -box.offset;
+      shift_y = r >= g.ny ? box.height : -box.height;
+      r = r >= g.ny ? 0 : g.ny - 1;
+      const double lo = (column - 1) * g.width - shift_x;
+      first_column = static_cast<std::int32_t>(std::floor(lo / g.width));
+      columns = 4;
     }
-    // The row above the top is the image above, shifted by +offset: a grain at x there sits at
-    // x - offset in row 0. The row below the bottom is the mirror.
-    const double shift = r >= g.ny ? -box.offset : box.offset;
-    r = r >= g.ny ? 0 : g.ny - 1;
-    const double lo = (column - 1) * g.width + shift;
-    const auto first = static_cast<std::int32_t>(std::floor(lo / g.width));
-    for (int dc = 0; dc < 4; ++dc) visit(r * g.nx + wrap_column(first + dc));
+    // Split the columns [first_column, first_column + columns) where they wrap around x.
+    std::int32_t c = first_column;
+    const std::int32_t end = first_column + columns;
+    while (c < end) {
+      const std::int32_t wraps = floor_div(c, g.nx);
+      const std::int32_t run_end = std::min(end, (wraps + 1) * g.nx);
+      const std::int32_t base = r * g.nx - wraps * g.nx;
+      visit(StencilRange{base + c, base + run_end - 1, shift_x + wraps * box.length, shift_y});
+      c = run_end;
+    }
   }
 }
 

@@ -17,6 +17,7 @@
 #include <cstdint>
 
 #include "kernels/lees_edwards.h"
+#include "kernels/pair_forces.h"
 
 namespace shearcell {
 
@@ -46,6 +47,8 @@ struct GrainPassState {
   double* __restrict skin_ux;        ///< non-affine displacement since the list was built
   double* __restrict skin_uy;
   double* __restrict displacement_y; ///< each grain's own accumulated y motion (for the MSD)
+  /// Optional: the grain view the next pair pass reads (pair_forces.h), written as grains move.
+  double* __restrict view = nullptr;
 };
 
 struct GrainPassControl {
@@ -67,72 +70,157 @@ struct GrainSums {
   std::int64_t crossings = 0;
 };
 
+namespace detail {
+/// Grains per block of the grain pass: the gathered forces stay in L1 for the integration stage.
+inline constexpr std::size_t kGrainBlock = 256;
+}  // namespace detail
+
+/// The grain pass over grains [begin, end), in blocks of kGrainBlock, each in two stages: a scalar
+/// gather of the pair forces (short loops of varying length, which SIMD would only mask) and the
+/// integration proper as one `omp simd` loop over the block. Each grain's result is independent of
+/// the block it falls in.
 template <bool kFriction, bool kSample>
 GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
                            const GrainPassState& s, std::size_t begin, std::size_t end) {
+  using detail::kGrainBlock;
   double kxx = 0, kxy = 0, kyy = 0, ke = 0, fl2 = 0, max_u2 = 0;
   std::int64_t crossings = 0;
   const double dt = c.dt, half_dt = 0.5 * c.dt;
   const double shear_rate = c.box_before.shear_rate;
   const double mid_height = 0.5 * c.box_before.height;
-#pragma omp simd reduction(+ : kxx, kxy, kyy, ke, fl2, crossings) reduction(max : max_u2)
-  for (std::size_t g = begin; g < end; ++g) {
-    double fx = 0, fy = 0, ft = 0;
-    for (std::int64_t p = in.row_start[g]; p < in.row_start[g + 1]; ++p) {
-      fx -= in.pair_fx[p];
-      fy -= in.pair_fy[p];
-      if constexpr (kFriction) ft += in.pair_ft[p];
-    }
-    for (std::int64_t q = in.col_start[g]; q < in.col_start[g + 1]; ++q) {
-      const std::int64_t p = in.col_pairs[q];
-      fx += in.pair_fx[p];
-      fy += in.pair_fy[p];
-      if constexpr (kFriction) ft += in.pair_ft[p];
-    }
-    const double ax = fx * in.inv_mass[g], ay = fy * in.inv_mass[g];
-    double vx = s.vx[g], vy = s.vy[g];
-    const double y0 = s.y[g];
-    double alpha = 0;
-    if constexpr (kFriction) alpha = -in.radius[g] * ft * in.inv_inertia[g];
-    if constexpr (kSample) {
-      const double vfx = vx + half_dt * ax - shear_rate * (y0 - mid_height);
-      const double vfy = vy + half_dt * ay;
-      const double m = in.mass[g];
-      kxx += m * vfx * vfx;
-      kxy += m * vfx * vfy;
-      kyy += m * vfy * vfy;
-      fl2 += vfx * vfx + vfy * vfy;
-      double e = 0.5 * m * (vfx * vfx + vfy * vfy);
-      if constexpr (kFriction) {
-        const double w = s.omega[g] + half_dt * alpha;
-        e += 0.5 * w * w / in.inv_inertia[g];
+  const double scale_x = c.scale_x, scale_y = c.scale_y, decay = c.velocity_decay;
+  const LeesEdwardsBox after = c.box_after;  // a local copy: no store below can alias it
+  // Local copies of the array pointers, for the same reason.
+  const double* __restrict pair_fx = in.pair_fx;
+  const double* __restrict pair_fy = in.pair_fy;
+  const double* __restrict pair_ft = in.pair_ft;
+  const std::int64_t* __restrict row_start = in.row_start;
+  const std::int64_t* __restrict col_start = in.col_start;
+  const std::int64_t* __restrict col_pairs = in.col_pairs;
+  const double* __restrict radius = in.radius;
+  const double* __restrict mass = in.mass;
+  const double* __restrict inv_mass = in.inv_mass;
+  const double* __restrict inv_inertia = in.inv_inertia;
+  double* __restrict px = s.x;
+  double* __restrict py = s.y;
+  double* __restrict pvx = s.vx;
+  double* __restrict pvy = s.vy;
+  double* __restrict pomega = s.omega;
+  double* __restrict pvx_est = s.vx_est;
+  double* __restrict pvy_est = s.vy_est;
+  double* __restrict pomega_est = s.omega_est;
+  double* __restrict pskin_ux = s.skin_ux;
+  double* __restrict pskin_uy = s.skin_uy;
+  double* __restrict pdisplacement_y = s.displacement_y;
+
+  // Below this x, x / L rounds below 1 (with a wide margin), so wrap_into_cell leaves x alone.
+  const double x_inside = after.length * (1.0 - 0x1p-40);
+  alignas(64) double block_fx[kGrainBlock], block_fy[kGrainBlock], block_ft[kGrainBlock];
+  // 64-bit like every other value of the integration loop, so its vector length is 8 doubles and a
+  // grain's arithmetic does not depend on where a block ends (remainder loops contract
+  // multiply-adds differently).
+  alignas(64) std::int64_t outside[kGrainBlock];
+  for (std::size_t first = begin; first < end; first += kGrainBlock) {
+    const std::size_t count = end - first < kGrainBlock ? end - first : kGrainBlock;
+    // Stage 1. The summation order (the grain's row, then its column, each ascending) is the one
+    // Simulation::gather_forces uses, so the v(n) it reconstructs equals the integrator's.
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::size_t g = first + k;
+      double fx = 0, fy = 0, ft = 0;
+      const std::int64_t row_end = row_start[g + 1];
+      for (std::int64_t p = row_start[g]; p < row_end; ++p) {
+        fx -= pair_fx[p];
+        fy -= pair_fy[p];
+        if constexpr (kFriction) ft += pair_ft[p];
       }
-      ke += e;
+      const std::int64_t col_end = col_start[g + 1];
+      for (std::int64_t q = col_start[g]; q < col_end; ++q) {
+        const std::int64_t p = col_pairs[q];
+        fx += pair_fx[p];
+        fy += pair_fy[p];
+        if constexpr (kFriction) ft += pair_ft[p];
+      }
+      block_fx[k] = fx;
+      block_fy[k] = fy;
+      block_ft[k] = ft;
     }
-    vx = (vx + dt * ax) * c.velocity_decay;
-    vy = (vy + dt * ay) * c.velocity_decay;
-    if constexpr (kFriction) {
-      const double w = (s.omega[g] + dt * alpha) * c.velocity_decay;
-      s.omega[g] = w;
-      s.omega_est[g] = w + half_dt * alpha;
+
+    // Stage 2.
+    std::int64_t leaving = 0;
+#pragma omp simd reduction(+ : kxx, kxy, kyy, ke, fl2, leaving) reduction(max : max_u2)
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::size_t g = first + k;
+      const double ax = block_fx[k] * inv_mass[g], ay = block_fy[k] * inv_mass[g];
+      double vx = pvx[g], vy = pvy[g];
+      const double y0 = py[g];
+      double alpha = 0;
+      if constexpr (kFriction) alpha = -radius[g] * block_ft[k] * inv_inertia[g];
+      if constexpr (kSample) {
+        const double vfx = vx + half_dt * ax - shear_rate * (y0 - mid_height);
+        const double vfy = vy + half_dt * ay;
+        const double m = mass[g];
+        kxx += m * vfx * vfx;
+        kxy += m * vfx * vfy;
+        kyy += m * vfy * vfy;
+        fl2 += vfx * vfx + vfy * vfy;
+        double e = 0.5 * m * (vfx * vfx + vfy * vfy);
+        if constexpr (kFriction) {
+          const double w = pomega[g] + half_dt * alpha;
+          e += 0.5 * w * w / inv_inertia[g];
+        }
+        ke += e;
+      }
+      vx = (vx + dt * ax) * decay;
+      vy = (vy + dt * ay) * decay;
+      if constexpr (kFriction) {
+        const double w = (pomega[g] + dt * alpha) * decay;
+        pomega[g] = w;
+        pomega_est[g] = w + half_dt * alpha;
+      }
+      // Non-affine motion (the skin test) and own y motion (the MSD) exclude the servo's remap.
+      const double ux = pskin_ux[g] + dt * (vx - shear_rate * (y0 - mid_height));
+      const double uy = pskin_uy[g] + dt * vy;
+      pskin_ux[g] = ux;
+      pskin_uy[g] = uy;
+      // Not std::max: its reference arguments turn the reduction into a per-lane array in GCC's
+      // `omp simd` lowering, which then fails to vectorise.
+      const double u2 = ux * ux + uy * uy;
+      max_u2 = u2 > max_u2 ? u2 : max_u2;
+      pdisplacement_y[g] += dt * vy;
+      const double x = (px[g] + dt * vx) * scale_x;
+      const double y = (y0 + dt * vy) * scale_y;
+      // wrap_into_cell is the identity for a grain inside the cell, so only the few that left it
+      // take it, in stage 3 (its floor() has no SIMD form under GCC's default trapping math). Near
+      // x = L the identity fails (x / L rounds to 1), so that sliver counts as outside too.
+      // `&`, not `&&`: short-circuit branches that GCC's if-conversion cannot flatten.
+      const bool inside = (x >= 0.0) & (x < x_inside) & (y >= 0.0) & (y < after.height);
+      outside[k] = inside ? 0 : 1;
+      leaving += inside ? 0 : 1;
+      pvx_est[g] = vx + half_dt * ax;
+      pvy_est[g] = vy + half_dt * ay;
+      px[g] = x;
+      py[g] = y;
+      pvx[g] = vx;
+      pvy[g] = vy;
     }
-    // Non-affine motion (the skin test) and own y motion (the MSD) exclude the servo's remap.
-    const double ux = s.skin_ux[g] + dt * (vx - shear_rate * (y0 - mid_height));
-    const double uy = s.skin_uy[g] + dt * vy;
-    s.skin_ux[g] = ux;
-    s.skin_uy[g] = uy;
-    max_u2 = std::max(max_u2, ux * ux + uy * uy);
-    s.displacement_y[g] += dt * vy;
-    double x = (s.x[g] + dt * vx) * c.scale_x;
-    double y = (y0 + dt * vy) * c.scale_y;
-    crossings += wrap_into_cell(c.box_after, x, y, vx) != 0 ? 1 : 0;
-    // After the wrap: a grain that crossed carries its velocity in the frame of its new image.
-    s.vx_est[g] = vx + half_dt * ax;
-    s.vy_est[g] = vy + half_dt * ay;
-    s.x[g] = x;
-    s.y[g] = y;
-    s.vx[g] = vx;
-    s.vy[g] = vy;
+
+    // Stage 3: grains that left the cell come back through the image they entered.
+    if (leaving != 0) {
+      for (std::size_t k = 0; k < count; ++k) {
+        if (outside[k] == 0) continue;
+        const std::size_t g = first + k;
+        double x = px[g], y = py[g], vx = pvx[g];
+        crossings += wrap_into_cell(after, x, y, vx) != 0 ? 1 : 0;
+        // After the wrap: a grain that crossed carries its velocity in the frame of its new image.
+        pvx_est[g] = vx + half_dt * (block_fx[k] * inv_mass[g]);
+        px[g] = x;
+        py[g] = y;
+        pvx[g] = vx;
+      }
+    }
+    if (s.view != nullptr)
+      store_grain_view(s.view, first, count, px, py, pvx_est, pvy_est,
+                       kFriction ? pomega_est : nullptr, radius);
   }
   GrainSums sums;
   sums.kinetic_xx = kxx;

@@ -59,12 +59,18 @@ inline int wrap_into_cell(const LeesEdwardsBox& box, double& x, double& y, doubl
     vx -= box.image_velocity();
     crossed = 1;
   } else if (y < 0.0) {
-    y += box.height;
-    x += box.offset;
-    vx += box.image_velocity();
-    crossed = -1;
+    const double lifted = y + box.height;
+    if (lifted < box.height) {
+      y = lifted;
+      x += box.offset;
+      vx += box.image_velocity();
+      crossed = -1;
+    } else {
+      // Below 0 by less than half an ulp of H: y + H rounds to H, outside the cell. The grain is
+      // at y = 0 to within round-off, in this image: no shift.
+      y = 0.0;
+    }
   }
-  if (y >= box.height) y = 0.0;  // y = H - tiny + H rounding back to exactly H
   x -= box.length * std::floor(x / box.length);
   if (x >= box.length) x = 0.0;
   return crossed;

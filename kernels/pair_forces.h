@@ -7,9 +7,27 @@
 // arrays (no write conflicts, so any split of [begin, end) over threads is race-free and the result
 // is independent of the split). Phase two (integrate.h) sums them per grain in a fixed order, which
 // makes the trajectory bit-identical for any thread count.
+//
+// Vectorisation. Pairs are processed in blocks of kPairBlock, each in four stages:
+//   0. load both grains of every pair into block buffers: from the grain view (one 64-byte record
+//      per grain, read with one load per grain and transposed in registers: Zen's gathers cost
+//      more than twice as much) or, without a view, with gathers from the grain arrays;
+//   1. separations and contact tests (the shared code of lees_edwards.h);
+//   2. square roots, with SIMD instructions: std::sqrt may set errno, and with errno semantics
+//      (the build does not pass -fno-math-errno) GCC vectorises no loop that calls it; the
+//      hardware root is correctly rounded, so the value is the one std::sqrt returns;
+//   3. forces (the shared code of contact_law.h).
+// Stages 1 and 3 are plain `omp simd` loops. Every block is padded to whole vectors, so every pair
+// goes through the same vector code whatever block or thread it falls in: its force does not
+// depend on the split.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 #include "kernels/contact_law.h"
 #include "kernels/lees_edwards.h"
@@ -26,6 +44,17 @@ struct PairForceInput {
   const std::int32_t* __restrict pair_i;
   const std::int32_t* __restrict pair_j;
   const double* __restrict damping;  ///< eta_n per pair
+  /// Optional: the grain view (see GrainView); when given, the pair loop reads the grains' x, y, vx,
+  /// vy, omega and radius from it instead of from the arrays above.
+  const double* __restrict view = nullptr;
+};
+
+/// The grain view: per grain, the values the pair loop reads, in one 64-byte record: x, y, the
+/// velocity estimate (vx, vy, omega) and the radius, then two unused slots. The grain pass writes
+/// it as it moves the grains (integrate.h).
+struct GrainView {
+  static constexpr std::size_t kStride = 8;
+  enum Field { kX = 0, kY, kVx, kVy, kOmega, kRadius };
 };
 
 struct PairForceOutput {
@@ -50,71 +79,340 @@ struct PairSums {
   }
 };
 
-/// Forces of pairs [begin, end). Real is the arithmetic precision after the separation (which is
-/// always formed in double from double positions); kSample adds the stress sums.
+namespace detail {
+
+/// Pairs per block: the stage buffers (about 20 kB) stay in L1 between the stages.
+inline constexpr std::size_t kPairBlock = 128;
+/// Every block is padded to a multiple of this many entries, at least the widest vector of any
+/// stage, so that every entry goes through the vector body of every loop. A remainder loop would
+/// contract multiply-adds differently (scalar code against vector code), and an entry's force
+/// would then depend on where the block boundaries fall, i.e. on the thread count.
+inline constexpr std::size_t kPairLanes = 32;
+
+/// v[k] = sqrt(v[k]) for k < n, n a multiple of 16 and v 64-byte aligned.
+inline void sqrt_block(double* __restrict v, std::size_t n) {
+#if defined(__AVX512F__)
+  for (std::size_t k = 0; k < n; k += 8) _mm512_store_pd(v + k, _mm512_maskz_sqrt_pd(0xFF, _mm512_load_pd(v + k)));
+#elif defined(__AVX__)
+  for (std::size_t k = 0; k < n; k += 4) _mm256_store_pd(v + k, _mm256_sqrt_pd(_mm256_load_pd(v + k)));
+#elif defined(__SSE2__)
+  for (std::size_t k = 0; k < n; k += 2) _mm_store_pd(v + k, _mm_sqrt_pd(_mm_load_pd(v + k)));
+#else
+  for (std::size_t k = 0; k < n; ++k) v[k] = std::sqrt(v[k]);
+#endif
+}
+
+inline void sqrt_block(float* __restrict v, std::size_t n) {
+#if defined(__AVX512F__)
+  for (std::size_t k = 0; k < n; k += 16) _mm512_store_ps(v + k, _mm512_maskz_sqrt_ps(0xFFFF, _mm512_load_ps(v + k)));
+#elif defined(__AVX__)
+  for (std::size_t k = 0; k < n; k += 8) _mm256_store_ps(v + k, _mm256_sqrt_ps(_mm256_load_ps(v + k)));
+#elif defined(__SSE2__)
+  for (std::size_t k = 0; k < n; k += 4) _mm_store_ps(v + k, _mm_sqrt_ps(_mm_load_ps(v + k)));
+#else
+  for (std::size_t k = 0; k < n; ++k) v[k] = std::sqrt(v[k]);
+#endif
+}
+
+#if defined(__AVX512F__)
+// GCC 12's unmasked forms of these intrinsics pass _mm512_undefined_pd(), which trips
+// -Wmaybe-uninitialized; the all-ones masked forms are the same instructions.
+inline __m512d unpack_low(__m512d a, __m512d b) { return _mm512_maskz_unpacklo_pd(0xFF, a, b); }
+inline __m512d unpack_high(__m512d a, __m512d b) { return _mm512_maskz_unpackhi_pd(0xFF, a, b); }
+/// 128-bit lanes (a[0], a[2], b[0], b[2]) for kOdd = 0, (a[1], a[3], b[1], b[3]) for kOdd = 1.
+template <int kOdd>
+inline __m512d pick_lanes(__m512d a, __m512d b) {
+  return _mm512_maskz_shuffle_f64x2(0xFF, a, b, kOdd ? 0xdd : 0x88);
+}
+
+/// out[f] lane l = in[l] lane f, for 8 x 8 doubles.
+inline void transpose8(const __m512d in[8], __m512d out[8]) {
+  const __m512d t0 = unpack_low(in[0], in[1]), t1 = unpack_high(in[0], in[1]);
+  const __m512d t2 = unpack_low(in[2], in[3]), t3 = unpack_high(in[2], in[3]);
+  const __m512d t4 = unpack_low(in[4], in[5]), t5 = unpack_high(in[4], in[5]);
+  const __m512d t6 = unpack_low(in[6], in[7]), t7 = unpack_high(in[6], in[7]);
+  const __m512d u0 = pick_lanes<0>(t0, t2), u1 = pick_lanes<1>(t0, t2);
+  const __m512d u2 = pick_lanes<0>(t1, t3), u3 = pick_lanes<1>(t1, t3);
+  const __m512d u4 = pick_lanes<0>(t4, t6), u5 = pick_lanes<1>(t4, t6);
+  const __m512d u6 = pick_lanes<0>(t5, t7), u7 = pick_lanes<1>(t5, t7);
+  out[0] = pick_lanes<0>(u0, u4);
+  out[4] = pick_lanes<1>(u0, u4);
+  out[2] = pick_lanes<0>(u1, u5);
+  out[6] = pick_lanes<1>(u1, u5);
+  out[1] = pick_lanes<0>(u2, u6);
+  out[5] = pick_lanes<1>(u2, u6);
+  out[3] = pick_lanes<0>(u3, u7);
+  out[7] = pick_lanes<1>(u3, u7);
+}
+#endif
+
+/// The six fields of grain idx[k], k < n (a multiple of 8), from the view to field[f][k].
+inline void load_view(const double* __restrict view, const std::int32_t* __restrict idx,
+                      std::size_t n, double* const* field) {
+#if defined(__AVX512F__)
+  for (std::size_t k = 0; k < n; k += 8) {
+    __m512d rows[8], columns[8];
+    for (int l = 0; l < 8; ++l) rows[l] = _mm512_load_pd(view + GrainView::kStride * idx[k + l]);
+    transpose8(rows, columns);
+    for (int f = 0; f < 6; ++f) _mm512_store_pd(field[f] + k, columns[f]);
+  }
+#else
+  for (std::size_t k = 0; k < n; ++k)
+    for (int f = 0; f < 6; ++f) field[f][k] = view[GrainView::kStride * idx[k] + f];
+#endif
+}
+
+}  // namespace detail
+
+/// Writes the view records of grains [first, first + count) from the grain arrays (omega null for
+/// frictionless scenes: its slot is 0).
+inline void store_grain_view(double* __restrict view, std::size_t first, std::size_t count,
+                             const double* x, const double* y, const double* vx, const double* vy,
+                             const double* omega, const double* radius) {
+  std::size_t k = 0;
+#if defined(__AVX512F__)
+  const __m512d zero = _mm512_setzero_pd();
+  for (; k + 8 <= count; k += 8) {
+    const std::size_t g = first + k;
+    const __m512d fields[8] = {_mm512_loadu_pd(x + g),      _mm512_loadu_pd(y + g),
+                               _mm512_loadu_pd(vx + g),     _mm512_loadu_pd(vy + g),
+                               omega != nullptr ? _mm512_loadu_pd(omega + g) : zero,
+                               _mm512_loadu_pd(radius + g), zero,
+                               zero};
+    __m512d rows[8];
+    detail::transpose8(fields, rows);
+    for (int l = 0; l < 8; ++l) _mm512_store_pd(view + GrainView::kStride * (g + l), rows[l]);
+  }
+#endif
+  for (; k < count; ++k) {
+    const std::size_t g = first + k;
+    double* r = view + GrainView::kStride * g;
+    r[GrainView::kX] = x[g];
+    r[GrainView::kY] = y[g];
+    r[GrainView::kVx] = vx[g];
+    r[GrainView::kVy] = vy[g];
+    r[GrainView::kOmega] = omega != nullptr ? omega[g] : 0.0;
+    r[GrainView::kRadius] = radius[g];
+    r[6] = r[7] = 0.0;
+  }
+}
+
+namespace detail {
+
+/// The per-call constants of the pair loop, in its arithmetic precision.
+template <class Real>
+struct PairConstants {
+  Real kn, kt, mu, dt;
+  explicit PairConstants(const ContactParameters& law, double step)
+      : kn(Real(law.normal_stiffness)),
+        kt(Real(law.tangential_stiffness)),
+        mu(Real(law.friction)),
+        dt(Real(step)) {}
+};
+
+struct PairAccumulator {
+  double vxx = 0, vxy = 0, vyx = 0, vyy = 0;
+  std::int64_t contacts = 0;
+};
+
+/// The pair loop over `padded` entries, a multiple of kPairLanes and at most kPairBlock: entry k
+/// joins grains li[k] and lj[k] with damping eta[k] and tangential spring xi_inout[k] (frictional
+/// laws; updated in place), and its force on lj[k] goes to fx_out[k], fy_out[k], ft_out[k]. An
+/// entry with li[k] == lj[k] is a placeholder (for a pair evaluated elsewhere, or padding): it is
+/// treated as not touching, yields exact zeros and reads no grain but lj[k].
+template <class Law, class Real, bool kSample>
+inline void pair_lanes(const LeesEdwardsBox& b, const PairConstants<Real>& c,
+                       const PairForceInput& in, std::size_t padded,
+                       const std::int32_t* __restrict li, const std::int32_t* __restrict lj,
+                       const double* __restrict eta, double* __restrict xi_inout,
+                       double* __restrict fx_out, double* __restrict fy_out,
+                       double* __restrict ft_out, PairAccumulator& acc) {
+  const Real kn = c.kn, kt = c.kt, mu = c.mu, dt = c.dt;
+
+  // Stage 0: both grains of every entry, field by field.
+  alignas(64) double gi[6][kPairBlock], gj[6][kPairBlock];
+  {
+    double* const fi[6] = {gi[0], gi[1], gi[2], gi[3], gi[4], gi[5]};
+    double* const fj[6] = {gj[0], gj[1], gj[2], gj[3], gj[4], gj[5]};
+    if (in.view != nullptr) {
+      load_view(in.view, li, padded, fi);
+      load_view(in.view, lj, padded, fj);
+    } else {
+      const double* const arrays[6] = {in.x, in.y, in.vx, in.vy,
+                                       Law::kFriction ? in.omega : in.radius, in.radius};
+      for (int f = 0; f < 6; ++f) {
+        const double* __restrict a = arrays[f];
+        double* __restrict ti = fi[f];
+        double* __restrict tj = fj[f];
+#pragma omp simd
+        for (std::size_t k = 0; k < padded; ++k) {
+          ti[k] = a[li[k]];
+          tj[k] = a[lj[k]];
+        }
+      }
+    }
+  }
+  const double* __restrict xi = gi[GrainView::kX];
+  const double* __restrict yi = gi[GrainView::kY];
+  const double* __restrict vxi = gi[GrainView::kVx];
+  const double* __restrict vyi = gi[GrainView::kVy];
+  const double* __restrict wi = gi[GrainView::kOmega];
+  const double* __restrict ri_b = gi[GrainView::kRadius];
+  const double* __restrict xj = gj[GrainView::kX];
+  const double* __restrict yj = gj[GrainView::kY];
+  const double* __restrict vxj = gj[GrainView::kVx];
+  const double* __restrict vyj = gj[GrainView::kVy];
+  const double* __restrict wj = gj[GrainView::kOmega];
+  const double* __restrict rj_b = gj[GrainView::kRadius];
+
+  // Stage buffers: separation (double, as it was formed), image index, |r| or the contact distance
+  // (Real) whose root the middle stage takes, and the contact test as a factor 1 or 0.
+  alignas(64) double sep_x[kPairBlock], sep_y[kPairBlock];
+  alignas(64) std::int32_t image[kPairBlock];
+  alignas(64) Real root[kPairBlock], touch[kPairBlock], reach[kPairBlock];
+
+  // Stage 1: separations.
+#pragma omp simd
+  for (std::size_t k = 0; k < padded; ++k) {
+    const PairSeparation s = separation(b, xi[k], yi[k], xj[k], yj[k]);
+    sep_x[k] = s.dx;
+    sep_y[k] = s.dy;
+    image[k] = s.image;
+    const Real dx = Real(s.dx), dy = Real(s.dy);
+    const Real contact_distance = Real(ri_b[k] + rj_b[k]);
+    const Real r2 = dx * dx + dy * dy;
+    // Far pairs evaluate at a safe distance and are masked out, so the loops have no branch. The
+    // mask enters the force stage as a factor: a multiplication gives GCC no repeated condition
+    // to thread into branches, which would keep it from vectorising that loop.
+    const bool touching = (r2 < contact_distance * contact_distance) & (li[k] != lj[k]);
+    root[k] = touching ? r2 : contact_distance * contact_distance;
+    touch[k] = touching ? Real(1) : Real(0);
+    reach[k] = contact_distance;
+  }
+
+  // Stage 2: the roots.
+  sqrt_block(root, padded);
+
+  // Stage 3: forces.
+  double vxx = acc.vxx, vxy = acc.vxy, vyx = acc.vyx, vyy = acc.vyy;
+  std::int64_t contacts = acc.contacts;
+#pragma omp simd reduction(+ : vxx, vxy, vyx, vyy, contacts)
+  for (std::size_t k = 0; k < padded; ++k) {
+    double dvx_d, dvy_d;
+    relative_velocity(b, image[k], vxi[k], vyi[k], vxj[k], vyj[k], dvx_d, dvy_d);
+    const Real dx = Real(sep_x[k]), dy = Real(sep_y[k]), dvx = Real(dvx_d), dvy = Real(dvy_d);
+    const Real contact_distance = reach[k];
+    const Real on = touch[k];
+    const Real r = root[k];
+    const Real inv_r = Real(1) / r;
+    const Real nx = dx * inv_r, ny = dy * inv_r;
+    // Far pairs took the root of contact_distance^2, which is exactly contact_distance (a
+    // correctly rounded sqrt(x * x) is |x| in binary floating point): their overlap is 0.
+    const Real overlap = contact_distance - r;
+    const Real vn = dvx * nx + dvy * ny;
+    const Real fn = normal_force(kn, Real(eta[k]), overlap, vn) * on;
+    Real fx = fn * nx, fy = fn * ny;
+    if constexpr (Law::kFriction) {
+      const Real vt = tangential_velocity(dvx, dvy, nx, ny, Real(wi[k]), Real(ri_b[k]),
+                                          Real(wj[k]), Real(rj_b[k]));
+      Real xi = Real(xi_inout[k]);
+      Real ft = tangential_force(kt, mu, fn, vt, dt, xi);
+      // A pair that is not touching forgets its history: a new contact starts unloaded.
+      xi *= on;
+      ft *= on;
+      xi_inout[k] = double(xi);
+      ft_out[k] = double(ft);
+      fx -= ft * ny;
+      fy += ft * nx;
+    }
+    fx_out[k] = double(fx);
+    fy_out[k] = double(fy);
+    if constexpr (kSample) {
+      // f on i from j is -F; l = r_i - r_j = -(dx, dy): f_a l_b = F_a d_b.
+      vxx += double(fx) * sep_x[k];
+      vxy += double(fx) * sep_y[k];
+      vyx += double(fy) * sep_x[k];
+      vyy += double(fy) * sep_y[k];
+      contacts += static_cast<std::int64_t>(on);
+    }
+  }
+  acc.vxx = vxx;
+  acc.vxy = vxy;
+  acc.vyx = vyx;
+  acc.vyy = vyy;
+  acc.contacts = contacts;
+}
+
+/// The pair loop over `count` <= kPairBlock entries, in place as pair_lanes; a block whose length
+/// is not a multiple of kPairLanes goes through local buffers padded with placeholders.
+template <class Law, class Real, bool kSample>
+inline void pair_block(const LeesEdwardsBox& b, const PairConstants<Real>& c,
+                       const PairForceInput& in, std::size_t count, const std::int32_t* bi,
+                       const std::int32_t* bj, const double* eta, double* xi, double* fx_out,
+                       double* fy_out, double* ft_out, PairAccumulator& acc) {
+  if (count % kPairLanes == 0) {
+    pair_lanes<Law, Real, kSample>(b, c, in, count, bi, bj, eta, xi, fx_out, fy_out, ft_out, acc);
+    return;
+  }
+  const std::size_t padded = (count + kPairLanes - 1) / kPairLanes * kPairLanes;
+  alignas(64) std::int32_t li[kPairBlock], lj[kPairBlock];
+  alignas(64) double leta[kPairBlock], lxi[kPairBlock];
+  alignas(64) double lfx[kPairBlock], lfy[kPairBlock], lft[kPairBlock];
+  for (std::size_t k = 0; k < count; ++k) {
+    li[k] = bi[k];
+    lj[k] = bj[k];
+    leta[k] = eta[k];
+    lxi[k] = Law::kFriction ? xi[k] : 0.0;
+  }
+  for (std::size_t k = count; k < padded; ++k) {
+    li[k] = lj[k] = bj[0];
+    leta[k] = lxi[k] = 0.0;
+  }
+  pair_lanes<Law, Real, kSample>(b, c, in, padded, li, lj, leta, lxi, lfx, lfy, lft, acc);
+  for (std::size_t k = 0; k < count; ++k) {
+    fx_out[k] = lfx[k];
+    fy_out[k] = lfy[k];
+    if constexpr (Law::kFriction) {
+      ft_out[k] = lft[k];
+      xi[k] = lxi[k];
+    }
+  }
+}
+
+template <bool kSample>
+PairSums to_sums(const PairAccumulator& acc) {
+  PairSums sums;
+  if constexpr (kSample) {
+    sums.virial_xx = acc.vxx;
+    sums.virial_xy = acc.vxy;
+    sums.virial_yx = acc.vyx;
+    sums.virial_yy = acc.vyy;
+    sums.contacts = acc.contacts;
+  }
+  return sums;
+}
+
+}  // namespace detail
+
+/// Forces of pairs [begin, end) in list order. Real is the arithmetic precision after the
+/// separation (which is always formed in double from double positions); kSample adds the stress
+/// sums.
 template <class Law, class Real, bool kSample>
 PairSums compute_pair_forces(const LeesEdwardsBox& box, const ContactParameters& law, double dt,
                              const PairForceInput& in, const PairForceOutput& out,
                              std::size_t begin, std::size_t end) {
-  double vxx = 0, vxy = 0, vyx = 0, vyy = 0;
-  std::int64_t contacts = 0;
-  const Real kn = Real(law.normal_stiffness);
-  const Real kt = Real(law.tangential_stiffness);
-  const Real mu = Real(law.friction);
-  const Real dt_r = Real(dt);
-#pragma omp simd reduction(+ : vxx, vxy, vyx, vyy, contacts)
-  for (std::size_t p = begin; p < end; ++p) {
-    const std::int32_t i = in.pair_i[p];
-    const std::int32_t j = in.pair_j[p];
-    const PairSeparation s = separation(box, in.x[i], in.y[i], in.x[j], in.y[j]);
-    double dvx_d, dvy_d;
-    relative_velocity(box, s.image, in.vx[i], in.vy[i], in.vx[j], in.vy[j], dvx_d, dvy_d);
-    const Real dx = Real(s.dx), dy = Real(s.dy), dvx = Real(dvx_d), dvy = Real(dvy_d);
-    const Real contact_distance = Real(in.radius[i] + in.radius[j]);
-    const Real r2 = dx * dx + dy * dy;
-    const bool touching = r2 < contact_distance * contact_distance;
-    // Far pairs evaluate at a safe distance and are masked out, so the loop has no branch.
-    const Real r = std::sqrt(touching ? r2 : contact_distance * contact_distance);
-    const Real inv_r = Real(1) / r;
-    const Real nx = dx * inv_r, ny = dy * inv_r;
-    const Real overlap = touching ? contact_distance - r : Real(0);
-    const Real vn = dvx * nx + dvy * ny;
-    const Real fn = touching ? normal_force(kn, Real(in.damping[p]), overlap, vn) : Real(0);
-    Real fx = fn * nx, fy = fn * ny;
-    if constexpr (Law::kFriction) {
-      const Real ri = Real(in.radius[i]), rj = Real(in.radius[j]);
-      const Real vt =
-          tangential_velocity(dvx, dvy, nx, ny, Real(in.omega[i]), ri, Real(in.omega[j]), rj);
-      Real spring = Real(out.spring[p]);
-      Real ft = tangential_force(kt, mu, fn, vt, dt_r, spring);
-      // A pair that is not touching forgets its history: a new contact starts unloaded.
-      spring = touching ? spring : Real(0);
-      ft = touching ? ft : Real(0);
-      out.spring[p] = double(spring);
-      out.ft[p] = double(ft);
-      fx -= ft * ny;
-      fy += ft * nx;
-    }
-    out.fx[p] = double(fx);
-    out.fy[p] = double(fy);
-    if constexpr (kSample) {
-      // f on i from j is -F; l = r_i - r_j = -(dx, dy): f_a l_b = F_a d_b.
-      vxx += double(fx) * s.dx;
-      vxy += double(fx) * s.dy;
-      vyx += double(fy) * s.dx;
-      vyy += double(fy) * s.dy;
-      contacts += touching ? 1 : 0;
-    }
+  const LeesEdwardsBox b = box;  // a local copy: no store in the loops can alias it
+  const detail::PairConstants<Real> c(law, dt);
+  detail::PairAccumulator acc;
+  for (std::size_t first = begin; first < end; first += detail::kPairBlock) {
+    const std::size_t count = std::min(end - first, detail::kPairBlock);
+    // Frictionless laws have no tangential arrays (null pointers, not to be offset).
+    detail::pair_block<Law, Real, kSample>(
+        b, c, in, count, in.pair_i + first, in.pair_j + first, in.damping + first,
+        Law::kFriction ? out.spring + first : nullptr, out.fx + first, out.fy + first,
+        Law::kFriction ? out.ft + first : nullptr, acc);
   }
-  PairSums sums;
-  if constexpr (kSample) {
-    sums.virial_xx = vxx;
-    sums.virial_xy = vxy;
-    sums.virial_yx = vyx;
-    sums.virial_yy = vyy;
-    sums.contacts = contacts;
-  }
-  return sums;
+  return detail::to_sums<kSample>(acc);
 }
 
 }  // namespace shearcell

@@ -5,10 +5,21 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "src/core/errors.h"
 
 namespace shearcell {
+namespace {
+
+/// Thread t's share of [0, n): a static split, so the list does not depend on which thread found
+/// which pair (rows are concatenated in grain order).
+std::pair<std::size_t, std::size_t> share(std::size_t n, int t, int threads) {
+  return {n * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads),
+          n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(threads)};
+}
+
+}  // namespace
 
 bool NeighborList::needs_rebuild(double max_skin_displacement_sq) const {
   const double u_max = std::sqrt(max_skin_displacement_sq);
@@ -18,41 +29,121 @@ bool NeighborList::needs_rebuild(double max_skin_displacement_sq) const {
   return change >= skin_;
 }
 
-void NeighborList::bin(const Grains& grains, const LeesEdwardsBox& box) {
-  grid_ = CellGrid::over(box, list_radius());
-  if (!grid_.valid()) {
-    throw InputError("cell too small for the neighbour stencil: L = " + std::to_string(box.length) +
-                     " d, H = " + std::to_string(box.height) + " d; both must hold at least 4 and 3 " +
-                     "list radii (largest diameter + skin = " + std::to_string(list_radius()) + " d)");
-  }
-  // Cells are numbered along the Hilbert curve, so a counting sort by cell is a spatial sort.
-  const std::int32_t cells = grid_.count();
-  std::uint32_t order = 1;
-  while (order < static_cast<std::uint32_t>(std::max(grid_.nx, grid_.ny))) order *= 2;
-  std::vector<std::pair<std::uint64_t, std::int32_t>> keys(cells);
-  for (std::int32_t r = 0; r < grid_.ny; ++r)
-    for (std::int32_t c = 0; c < grid_.nx; ++c)
-      keys[r * grid_.nx + c] = {hilbert_index(c, r, order), r * grid_.nx + c};
-  std::sort(keys.begin(), keys.end());
-  cell_rank_.resize(cells);
-  for (std::int32_t k = 0; k < cells; ++k) cell_rank_[keys[k].second] = k;
-
+void NeighborList::bin_rows(const Grains& grains) {
   const std::size_t n = grains.size();
+  const std::int32_t cells = grid_.count();
   cell_of_.resize(n);
   for (std::size_t g = 0; g < n; ++g)
-    cell_of_[g] = cell_rank_[grid_.row(grains.y[g]) * grid_.nx + grid_.column(grains.x[g])];
+    cell_of_[g] = grid_.row(grains.y[g]) * grid_.nx + grid_.column(grains.x[g]);
   cell_start_.assign(cells + 1, 0);
   for (std::size_t g = 0; g < n; ++g) ++cell_start_[cell_of_[g] + 1];
-  for (std::int32_t k = 0; k < cells; ++k) cell_start_[k + 1] += cell_start_[k];
+  for (std::int32_t c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
   cell_members_.resize(n);
+  binned_x_.resize(n);
+  binned_y_.resize(n);
+  binned_radius_.resize(n);
   order_.assign(cell_start_.begin(), cell_start_.end() - 1);  // fill cursors
-  for (std::size_t g = 0; g < n; ++g) cell_members_[order_[cell_of_[g]]++] = static_cast<std::int32_t>(g);
+  for (std::size_t g = 0; g < n; ++g) {
+    const std::int32_t k = order_[cell_of_[g]]++;
+    cell_members_[k] = static_cast<std::int32_t>(g);
+    binned_x_[k] = grains.x[g];
+    binned_y_[k] = grains.y[g];
+    binned_radius_[k] = grains.radius[g];
+  }
+}
+
+void NeighborList::sort_along_curve(Grains& grains) {
+  const std::size_t n = grains.size();
+  const std::int32_t cells = grid_.count();
+  if (grid_.nx != ranked_nx_ || grid_.ny != ranked_ny_) {
+    // Number the cells along the Hilbert curve; the ranks depend on the grid's shape only.
+    std::uint32_t order = 1;
+    while (order < static_cast<std::uint32_t>(std::max(grid_.nx, grid_.ny))) order *= 2;
+    std::vector<std::pair<std::uint64_t, std::int32_t>> keys(cells);
+    for (std::int32_t r = 0; r < grid_.ny; ++r)
+      for (std::int32_t c = 0; c < grid_.nx; ++c)
+        keys[r * grid_.nx + c] = {hilbert_index(c, r, order), r * grid_.nx + c};
+    std::sort(keys.begin(), keys.end());
+    cell_rank_.resize(cells);
+    for (std::int32_t k = 0; k < cells; ++k) cell_rank_[keys[k].second] = k;
+    ranked_nx_ = grid_.nx;
+    ranked_ny_ = grid_.ny;
+  }
+  // A counting sort by curve position, stable in the current slots: slot k of the sorted order
+  // holds the grain now in slot old_slot_[k].
+  rank_start_.assign(cells + 1, 0);
+  for (std::size_t g = 0; g < n; ++g) ++rank_start_[cell_rank_[cell_of_[g]] + 1];
+  for (std::int32_t c = 0; c < cells; ++c) rank_start_[c + 1] += rank_start_[c];
+  old_slot_.resize(n);
+  for (std::size_t g = 0; g < n; ++g)
+    old_slot_[rank_start_[cell_rank_[cell_of_[g]]]++] = static_cast<std::int32_t>(g);
+
+  // Grains::permute, but with every array split over the threads.
+  const std::vector<AlignedVector<double>*> arrays = grains.real_arrays();
+  permute_scratch_.resize(n);
+  permute_id_scratch_.resize(n);
+#pragma omp parallel
+  {
+    for (AlignedVector<double>* a : arrays) {
+      if (a->empty()) continue;
+#pragma omp for schedule(static)
+      for (std::size_t k = 0; k < n; ++k) permute_scratch_[k] = (*a)[old_slot_[k]];
+#pragma omp single
+      a->swap(permute_scratch_);
+    }
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < n; ++k) permute_id_scratch_[k] = grains.id[old_slot_[k]];
+#pragma omp single
+    grains.id.swap(permute_id_scratch_);
+  }
+}
+
+void NeighborList::search(const Grains& grains, const LeesEdwardsBox& box) {
+  const std::size_t n = grains.size();
+  const int threads = omp_get_max_threads();
+  if (thread_pairs_.size() != static_cast<std::size_t>(threads)) thread_pairs_.resize(threads);
+  row_count_.assign(n + 1, 0);
+  const double skin = skin_;
+  const double* x = grains.x.data();
+  const double* y = grains.y.data();
+  const double* radius = grains.radius.data();
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    const auto [lo, hi] = share(n, t, threads);
+    AlignedVector<std::int32_t>& out = thread_pairs_[t].partner;
+    std::size_t count = 0;
+    for (std::size_t i = lo; i < hi; ++i) {
+      const std::int32_t cell = cell_of_[i];
+      const std::int32_t column = cell % grid_.nx, row = cell / grid_.nx;
+      const double xi = x[i], yi = y[i], reach_i = radius[i] + skin;
+      const auto self = static_cast<std::int32_t>(i);
+      const std::size_t before = count;
+      for_each_stencil_range(grid_, box, column, row, [&](const StencilRange& r) {
+        const std::int32_t k0 = cell_start_[r.first], k1 = cell_start_[r.last + 1];
+        const std::size_t room = count + static_cast<std::size_t>(k1 - k0);
+        if (out.size() < room) out.resize(2 * room + 64);
+        // The stencil knows each range's image, so the separation is a plain difference (for a
+        // pair within the list radius it is the minimum image separation() forms). The partner
+        // is stored unconditionally and kept by advancing the count: no branch to mispredict.
+        const double ox = r.shift_x - xi, oy = r.shift_y - yi;
+        for (std::int32_t k = k0; k < k1; ++k) {
+          const std::int32_t j = cell_members_[k];
+          const double dx = binned_x_[k] + ox, dy = binned_y_[k] + oy;
+          const double reach = reach_i + binned_radius_[k];
+          out[count] = j;
+          count += (j > self) & (dx * dx + dy * dy < reach * reach);
+        }
+      });
+      row_count_[i + 1] = static_cast<std::int64_t>(count - before);
+    }
+  }
 }
 
 void NeighborList::collect_history(const Grains& grains) {
   const std::size_t n = grains.size();
   history_start_.assign(n + 1, 0);
-  if (!friction_) return;
+  if (!friction_ || spring.size() != pairs()) return;
   for (std::size_t p = 0; p < pairs(); ++p) {
     if (spring[p] == 0.0) continue;
     ++history_start_[grains.id[pair_i[p]] + 1];
@@ -72,49 +163,74 @@ void NeighborList::collect_history(const Grains& grains) {
   }
 }
 
-void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const ContactParameters& law,
-                         bool sort) {
-  collect_history(grains);  // keyed by id, before any slot changes
-  bin(grains, box);
+void NeighborList::carry_history(const Grains& grains, const ContactParameters& law, bool by_slot) {
   const std::size_t n = grains.size();
-  if (sort) {
-    grains.permute(cell_members_);
-    // After the permutation slot k holds the k-th grain in cell order.
-    for (std::size_t k = 0; k < n; ++k) cell_members_[k] = static_cast<std::int32_t>(k);
-    for (std::int32_t c = 0; c < grid_.count(); ++c)
-      for (std::int32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) cell_of_[k] = c;
-  }
-
-  // Cell ranks back to (column, row) for the stencil.
-  cell_column_row_.resize(grid_.count());
-  for (std::int32_t cell = 0; cell < grid_.count(); ++cell) cell_column_row_[cell_rank_[cell]] = cell;
-
-  const double skin = skin_;
-  const double* x = grains.x.data();
-  const double* y = grains.y.data();
-  const double* radius = grains.radius.data();
-  auto for_each_partner = [&](std::size_t i, auto&& emit) {
-    const std::int32_t cell = cell_column_row_[cell_of_[i]];
-    const std::int32_t column = cell % grid_.nx, row = cell / grid_.nx;
-    for_each_stencil_cell(grid_, box, column, row, [&](std::int32_t neighbour_cell) {
-      const std::int32_t k = cell_rank_[neighbour_cell];
-      for (std::int32_t m = cell_start_[k]; m < cell_start_[k + 1]; ++m) {
-        const std::int32_t j = cell_members_[m];
-        if (j <= static_cast<std::int32_t>(i)) continue;
-        const PairSeparation s = separation(box, x[i], y[i], x[j], y[j]);
-        const double reach = radius[i] + radius[j] + skin;
-        if (s.dx * s.dx + s.dy * s.dy < reach * reach) emit(j);
-      }
-    });
-  };
-
-  row_count_.assign(n + 1, 0);
+  const bool friction = friction_;
+  const bool permuted = old_slot_.size() == n;
+  const bool old_springs = old_spring_.size() == old_pair_j_.size();
+  // The damping depends only on the pair's masses and the law, so a pair that was listed before
+  // keeps its value (the same bits pair_damping would give) and only new pairs take a root.
+  const bool old_dampings = by_slot && old_damping_.size() == old_pair_j_.size() &&
+                            damping_ratio_ == law.damping_ratio &&
+                            damping_stiffness_ == law.normal_stiffness;
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    std::int64_t count = 0;
-    for_each_partner(i, [&](std::int32_t) { ++count; });
-    row_count_[i + 1] = count;
+    for (std::int64_t p = row_start[i]; p < row_start[i + 1]; ++p) {
+      const std::int32_t j = pair_j[p];
+      double carried_spring = 0.0, carried_damping = -1.0;
+      if (by_slot) {
+        const std::int32_t oi = permuted ? old_slot_[i] : static_cast<std::int32_t>(i);
+        const std::int32_t oj = permuted ? old_slot_[j] : j;
+        const std::int32_t a = std::min(oi, oj), b = std::max(oi, oj);
+        for (std::int64_t q = old_row_start_[a]; q < old_row_start_[a + 1]; ++q) {
+          if (old_pair_j_[q] != b) continue;
+          if (friction && old_springs) carried_spring = old_spring_[q];
+          if (old_dampings) carried_damping = old_damping_[q];
+          break;
+        }
+      } else if (friction) {
+        const std::int64_t id_i = grains.id[i], id_j = grains.id[j];
+        for (std::int64_t h = history_start_[id_i]; h < history_start_[id_i + 1]; ++h)
+          if (history_other_[h] == id_j) carried_spring = history_spring_[h];
+      }
+      if (friction) spring[p] = carried_spring;
+      damping[p] = carried_damping >= 0.0
+                       ? carried_damping
+                       : pair_damping(law.damping_ratio, law.normal_stiffness, grains.mass[i],
+                                      grains.mass[j]);
+    }
   }
+  damping_ratio_ = law.damping_ratio;
+  damping_stiffness_ = law.normal_stiffness;
+}
+
+void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const ContactParameters& law,
+                         bool sort) {
+  const std::size_t n = grains.size();
+  grid_ = CellGrid::over(box, list_radius());
+  if (!grid_.valid()) {
+    throw InputError("cell too small for the neighbour stencil: L = " + std::to_string(box.length) +
+                     " d, H = " + std::to_string(box.height) + " d; both must hold at least 4 and 3 " +
+                     "list radii (largest diameter + skin = " + std::to_string(list_radius()) + " d)");
+  }
+  // History travels by slot when the list being replaced was built by this object on these very
+  // grains (the usual case); otherwise (a checkpoint load, a permutation done elsewhere) by id.
+  const bool by_slot = row_start.size() == n + 1 && built_ids_.size() == n &&
+                       std::equal(built_ids_.begin(), built_ids_.end(), grains.id.begin());
+  if (!by_slot) collect_history(grains);  // keyed by id, before any slot changes
+  old_row_start_.swap(row_start);
+  old_pair_j_.swap(pair_j);
+  old_spring_.swap(spring);
+  old_damping_.swap(damping);
+
+  bin_rows(grains);
+  old_slot_.clear();
+  if (sort) {
+    sort_along_curve(grains);
+    bin_rows(grains);  // the slots changed
+  }
+  search(grains, box);
+
   row_start.resize(n + 1);
   row_start[0] = 0;
   for (std::size_t i = 0; i < n; ++i) row_start[i + 1] = row_start[i] + row_count_[i + 1];
@@ -131,26 +247,23 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
     spring.clear();
     ft.clear();
   }
-  const bool friction = friction_;
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::int64_t p = row_start[i];
-    const std::int64_t id_i = grains.id[i];
-    for_each_partner(i, [&](std::int32_t j) {
-      pair_i[p] = static_cast<std::int32_t>(i);
-      pair_j[p] = j;
-      damping[p] = pair_damping(law.damping_ratio, law.normal_stiffness, grains.mass[i], grains.mass[j]);
-      if (friction) {
-        double carried = 0.0;
-        const std::int64_t id_j = grains.id[j];
-        for (std::int64_t h = history_start_[id_i]; h < history_start_[id_i + 1]; ++h)
-          if (history_other_[h] == id_j) carried = history_spring_[h];
-        spring[p] = carried;
-      }
-      ++p;
-    });
+  const int threads = static_cast<int>(thread_pairs_.size());
+#pragma omp parallel num_threads(threads)
+  {
+    // Each thread's rows are one run of the list, starting at its first grain's row.
+    const int t = omp_get_thread_num();
+    const auto [lo, hi] = share(n, t, threads);
+    const AlignedVector<std::int32_t>& found = thread_pairs_[t].partner;
+    const std::int64_t first = row_start[lo];
+    std::copy(found.begin(), found.begin() + (row_start[hi] - first), pair_j.begin() + first);
+    for (std::size_t i = lo; i < hi; ++i)
+      std::fill(pair_i.begin() + row_start[i], pair_i.begin() + row_start[i + 1],
+                static_cast<std::int32_t>(i));
   }
-  index_pairs(n);
+  carry_history(grains, law, by_slot);
+  index_columns(n);
+  built_ids_.assign(grains.id.begin(), grains.id.end());
+
   strain_since_build = 0;
   servo_log_since_build = 0;
   ++builds;
@@ -158,20 +271,22 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
   std::fill(grains.skin_uy.begin(), grains.skin_uy.end(), 0.0);
 }
 
-void NeighborList::index_pairs(std::size_t n) {
-  row_start.assign(n + 1, 0);
+void NeighborList::index_columns(std::size_t n) {
   col_start.assign(n + 1, 0);
-  for (std::size_t p = 0; p < pairs(); ++p) {
-    ++row_start[pair_i[p] + 1];
-    ++col_start[pair_j[p] + 1];
-  }
-  for (std::size_t g = 0; g < n; ++g) {
-    row_start[g + 1] += row_start[g];
-    col_start[g + 1] += col_start[g];
-  }
+  for (std::size_t p = 0; p < pairs(); ++p) ++col_start[pair_j[p] + 1];
+  for (std::size_t g = 0; g < n; ++g) col_start[g + 1] += col_start[g];
   col_pairs.resize(pairs());
   row_count_.assign(col_start.begin(), col_start.end() - 1);  // fill cursors
   for (std::size_t p = 0; p < pairs(); ++p) col_pairs[row_count_[pair_j[p]]++] = static_cast<std::int64_t>(p);
+}
+
+void NeighborList::index_pairs(std::size_t n) {
+  row_start.assign(n + 1, 0);
+  for (std::size_t p = 0; p < pairs(); ++p) ++row_start[pair_i[p] + 1];
+  for (std::size_t g = 0; g < n; ++g) row_start[g + 1] += row_start[g];
+  index_columns(n);
+  // The pairs came from elsewhere: the next build carries their history by id.
+  built_ids_.clear();
 }
 
 }  // namespace shearcell

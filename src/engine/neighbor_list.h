@@ -7,6 +7,7 @@
 // The rebuild test is measured relative to the affine shear flow (see `needs_rebuild`), so the
 // rebuild interval does not shrink as the cell grows.
 #include <cstdint>
+#include <vector>
 
 #include "kernels/cell_grid.h"
 #include "kernels/contact_law.h"
@@ -27,8 +28,10 @@ class NeighborList {
   double list_radius() const { return max_diameter_ + skin_; }
 
   /// Builds the list for the current positions. With `sort`, grains are first permuted along the
-  /// Hilbert curve of the cells. Contact history is carried over by grain id, so it survives both
-  /// the rebuild and the re-sort. Throws InputError when the cell is too small for the stencil.
+  /// Hilbert curve of the cells. Contact history is carried over by grain identity, so it survives
+  /// both the rebuild and the re-sort. Within a row, partners are in stencil order (the pair set
+  /// and its order depend only on the positions and slots, never on the thread count). Throws
+  /// InputError when the cell is too small for the stencil.
   void build(Grains& grains, const LeesEdwardsBox& box, const ContactParameters& law, bool sort);
 
   /// True when some pair missing from the list could be touching. A pair's separation changes by
@@ -57,17 +60,48 @@ class NeighborList {
   /// Rebuilds the derived indices (rows, columns) from pair_i/pair_j, e.g. after a checkpoint load.
   void index_pairs(std::size_t grain_count);
 
+  /// The grains as the pair pass reads them (pair_forces.h, GrainView): engine scratch, written
+  /// by the grain pass and refreshed before any other pair pass.
+  AlignedVector<double> grain_view;
+
  private:
-  void bin(const Grains& grains, const LeesEdwardsBox& box);
+  /// Per-thread output of the candidate search: the partners of the thread's grains, in order.
+  struct ThreadPairs {
+    AlignedVector<std::int32_t> partner;
+  };
+  void bin_rows(const Grains& grains);
+  void sort_along_curve(Grains& grains);
+  void search(const Grains& grains, const LeesEdwardsBox& box);
+  void carry_history(const Grains& grains, const ContactParameters& law, bool by_slot);
   void collect_history(const Grains& grains);
+  void index_columns(std::size_t grain_count);
+
   double skin_ = 0.3, max_diameter_ = 1.2;
   bool friction_ = true;
   CellGrid grid_;
-  AlignedVector<std::int32_t> cell_of_, cell_start_, cell_members_, order_;
-  AlignedVector<std::int32_t> cell_rank_, cell_column_row_;  ///< grid cell <-> curve position
+  // Grains binned row-major by cell (so a stencil row's cells are one contiguous run), with
+  // copies of their positions and radii in that order for the candidate search.
+  AlignedVector<std::int32_t> cell_of_, cell_start_, cell_members_;
+  AlignedVector<double> binned_x_, binned_y_, binned_radius_;
+  // The Hilbert ranks of the cells, recomputed only when the grid's shape changes.
+  AlignedVector<std::int32_t> cell_rank_;
+  std::int32_t ranked_nx_ = 0, ranked_ny_ = 0;
+  AlignedVector<std::int32_t> order_, rank_start_;
+  AlignedVector<double> permute_scratch_;
+  AlignedVector<std::int64_t> permute_id_scratch_;
+  std::vector<ThreadPairs> thread_pairs_;
   AlignedVector<std::int64_t> row_count_;
-  // Contact history keyed by grain id: for id a, entries [history_start_[a], history_start_[a+1])
-  // hold (other id, spring) of each loaded contact, stored under both ids.
+  // The list being replaced, kept for the history and damping it carries over. `old_slot_[s]` is
+  // the slot grain s held when it was built (the sort permutes slots); `built_ids_` are the ids of
+  // the slots at that build, so a list whose grains were touched since (a checkpoint load, a
+  // permutation outside build) is recognised and its history carried by id instead.
+  AlignedVector<std::int64_t> old_row_start_;
+  AlignedVector<std::int32_t> old_pair_j_, old_slot_;
+  AlignedVector<double> old_spring_, old_damping_;
+  AlignedVector<std::int64_t> built_ids_;
+  double damping_ratio_ = -1, damping_stiffness_ = -1;  ///< the law `damping` was computed with
+  // Contact history keyed by grain id (the fallback): for id a, entries [history_start_[a],
+  // history_start_[a+1]) hold (other id, spring) of each loaded contact, stored under both ids.
   AlignedVector<std::int64_t> history_start_, history_other_;
   AlignedVector<double> history_spring_;
 };

@@ -13,11 +13,12 @@
 namespace shearcell {
 namespace {
 
-/// Thread t's share of [0, n), in blocks of 8 so SIMD loops start aligned. The split depends only
-/// on n and the thread count, so every reduction is deterministic for a given thread count.
+/// Thread t's share of [0, n), in blocks of 16 so SIMD loops (up to 16 float lanes) start
+/// aligned. The split depends only on n and the thread count, so every reduction is deterministic
+/// for a given thread count.
 std::pair<std::size_t, std::size_t> chunk(std::size_t n, int thread, int threads) {
-  const std::size_t blocks = (n + 7) / 8;
-  const std::size_t lo = blocks * thread / threads * 8, hi = blocks * (thread + 1) / threads * 8;
+  const std::size_t blocks = (n + 15) / 16;
+  const std::size_t lo = blocks * thread / threads * 16, hi = blocks * (thread + 1) / threads * 16;
   return {std::min(lo, n), std::min(hi, n)};
 }
 
@@ -61,6 +62,45 @@ GrainSums grain_pass(const GrainPassControl& c, const GrainPassInput& in, const 
   return total;
 }
 
+/// The pair pass of the current state. The pair loop reads the grains from the list's grain view,
+/// which the grain pass writes as it moves them; `refresh` rewrites it from the grain arrays first,
+/// for a state the grain pass did not leave (set-up, a rebuild that re-sorted, reset velocities).
+PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& params,
+                       Grains& grains, NeighborList& list, bool sample, bool refresh) {
+  const std::size_t grain_count = grains.size();
+  if (refresh) {
+    list.grain_view.resize(GrainView::kStride * grain_count);
+    const double* omega = params.friction ? grains.omega_est.data() : nullptr;
+    const int threads = omp_get_max_threads();
+#pragma omp parallel num_threads(threads)
+    {
+      const auto [lo, hi] = chunk(grain_count, omp_get_thread_num(), threads);
+      store_grain_view(list.grain_view.data(), lo, hi - lo, grains.x.data(), grains.y.data(),
+                       grains.vx_est.data(), grains.vy_est.data(), omega, grains.radius.data());
+    }
+  }
+  PairForceInput in{grains.x.data(),      grains.y.data(),         grains.vx_est.data(),
+                    grains.vy_est.data(), grains.omega_est.data(), grains.radius.data(),
+                    list.pair_i.data(),   list.pair_j.data(),      list.damping.data()};
+  in.view = list.grain_view.data();
+  const PairForceOutput out{list.fx.data(), list.fy.data(), list.ft.data(), list.spring.data()};
+  const std::size_t n = list.pairs();
+  const ContactParameters& law = params.law;
+  const double dt = params.dt;
+  if (params.friction) {
+    if (params.precision == Precision::Mixed)
+      return sample ? pair_pass<FrictionalLaw, float, true>(box, law, dt, in, out, n)
+                    : pair_pass<FrictionalLaw, float, false>(box, law, dt, in, out, n);
+    return sample ? pair_pass<FrictionalLaw, double, true>(box, law, dt, in, out, n)
+                  : pair_pass<FrictionalLaw, double, false>(box, law, dt, in, out, n);
+  }
+  if (params.precision == Precision::Mixed)
+    return sample ? pair_pass<FrictionlessLaw, float, true>(box, law, dt, in, out, n)
+                  : pair_pass<FrictionlessLaw, float, false>(box, law, dt, in, out, n);
+  return sample ? pair_pass<FrictionlessLaw, double, true>(box, law, dt, in, out, n)
+                : pair_pass<FrictionlessLaw, double, false>(box, law, dt, in, out, n);
+}
+
 }  // namespace
 
 void Simulation::set_parameters(const SimulationParameters& p) {
@@ -100,51 +140,28 @@ void Simulation::prime() {
 void Simulation::recompute_forces() { compute_pair_forces(sample_pending); }
 
 void Simulation::compute_pair_forces(bool sample) {
-  const PairForceInput in{grains.x.data(),       grains.y.data(),         grains.vx_est.data(),
-                          grains.vy_est.data(),  grains.omega_est.data(), grains.radius.data(),
-                          list.pair_i.data(),  list.pair_j.data(),   list.damping.data()};
-  const PairForceOutput out{list.fx.data(), list.fy.data(), list.ft.data(), list.spring.data()};
-  const std::size_t n = list.pairs();
-  const ContactParameters& law = params_.law;
-  const double dt = params_.dt;
-  const bool mixed = params_.precision == Precision::Mixed;
-  PairSums sums;
-  if (params_.friction) {
-    if (mixed)
-      sums = sample ? pair_pass<FrictionalLaw, float, true>(box, law, dt, in, out, n)
-                    : pair_pass<FrictionalLaw, float, false>(box, law, dt, in, out, n);
-    else
-      sums = sample ? pair_pass<FrictionalLaw, double, true>(box, law, dt, in, out, n)
-                    : pair_pass<FrictionalLaw, double, false>(box, law, dt, in, out, n);
-  } else {
-    if (mixed)
-      sums = sample ? pair_pass<FrictionlessLaw, float, true>(box, law, dt, in, out, n)
-                    : pair_pass<FrictionlessLaw, float, false>(box, law, dt, in, out, n);
-    else
-      sums = sample ? pair_pass<FrictionlessLaw, double, true>(box, law, dt, in, out, n)
-                    : pair_pass<FrictionlessLaw, double, false>(box, law, dt, in, out, n);
-  }
-  pending_pair_sums = sums;
+  pending_pair_sums = run_pair_pass(box, params_, grains, list, sample, true);
 }
 
 void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
   const double dt = params_.dt;
   // The cell's deformation over this step, from the filtered stress of the samples so far.
   double scale_x = 1.0, scale_y = 1.0;
-  auto servo_rate = [&](double measured) {
-    return std::clamp(params_.servo_gain * (measured - 1.0), -params_.servo_rate_cap,
-                      params_.servo_rate_cap);
+  auto servo_rate = [&](double measured, double cap) {
+    return std::clamp(params_.servo_gain * (measured - 1.0), -cap, cap);
   };
   switch (control) {
     case CellControl::Fixed:
       break;
     case CellControl::NormalStress:
-      scale_y = std::exp(servo_rate(filtered_stress_yy) * dt);
+      scale_y = std::exp(servo_rate(filtered_stress_yy, params_.normal_stress_rate_cap) * dt);
       break;
     case CellControl::IsotropicPressure:
       // A dilute gas carries no pressure to servo on: compress it at a fixed rate first.
       scale_x = scale_y = std::exp(
-          (filtered_pressure < 0.1 ? -params_.compression_rate : servo_rate(filtered_pressure)) * dt);
+          (filtered_pressure < 0.1 ? -params_.compression_rate
+                                   : servo_rate(filtered_pressure, params_.servo_rate_cap)) *
+          dt);
       break;
     case CellControl::IsotropicCompression: {
       const double phi = grain_area_ / (box.length * box.height);
@@ -169,11 +186,14 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
                           list.row_start.data(), list.col_start.data(), list.col_pairs.data(),
                           grains.radius.data(),  grains.mass.data(),    grains.inv_mass.data(),
                           grains.inv_inertia.data()};
-  const GrainPassState s{grains.x.data(),         grains.y.data(),      grains.vx.data(),
-                         grains.vy.data(),        grains.omega.data(),  grains.vx_est.data(),
-                         grains.vy_est.data(),    grains.omega_est.data(), grains.skin_ux.data(),
-                         grains.skin_uy.data(),   grains.displacement_y.data()};
+  GrainPassState s{grains.x.data(),         grains.y.data(),      grains.vx.data(),
+                   grains.vy.data(),        grains.omega.data(),  grains.vx_est.data(),
+                   grains.vy_est.data(),    grains.omega_est.data(), grains.skin_ux.data(),
+                   grains.skin_uy.data(),   grains.displacement_y.data()};
   const std::size_t n = grains.size();
+  // The grain pass writes the view the next pair pass reads, unless the list is rebuilt between.
+  list.grain_view.resize(GrainView::kStride * n);
+  s.view = list.grain_view.data();
   const bool sample = sample_pending;
   GrainSums g;
   if (params_.friction)
@@ -215,13 +235,15 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
   box = after;
   ++step;
   time += dt;
-  if (rebuild_scheduled_ || list.needs_rebuild(g.max_skin_displacement_sq)) {
+  const bool rebuild = rebuild_scheduled_ || list.needs_rebuild(g.max_skin_displacement_sq);
+  if (rebuild) {
     list.build(grains, box, params_.law,
                sort_scheduled_ || list.builds % params_.sort_interval == 0);
     rebuild_scheduled_ = sort_scheduled_ = false;
   }
   sample_pending = step % params_.sample_interval == 0;
-  compute_pair_forces(sample_pending);
+  // A build may have re-sorted the grains: the view is then rewritten in the new order.
+  pending_pair_sums = run_pair_pass(box, params_, grains, list, sample_pending, rebuild);
   if (sample && on_sample) on_sample(completed);
 }
 

@@ -45,7 +45,11 @@ struct SimulationParameters {
   std::int64_t sample_interval = 5;  ///< steps between stress samples (servo and observables)
   double servo_gain = 2e-3;          ///< k_p t_i
   double servo_filter_time = 0.25;   ///< t_i, time constant of the sigma_yy filter
-  double servo_rate_cap = 1e-2;      ///< |dH/dt / H| at most this, 1/t_i
+  double servo_rate_cap = 1e-2;      ///< preparation: |dL/dt / L| = |dH/dt / H| at most this, 1/t_i
+  /// Shear: |dH/dt / H| at most this, 1/t_i. Set high enough that it clips only rare jammed
+  /// bursts: sigma_yy cannot fall below 0 but can exceed P many times over, so a cap that clips
+  /// often clips only excesses and biases the mean sigma_yy above P.
+  double normal_stress_rate_cap = 0.1;
   double compression_rate = 1e-2;    ///< preparation: compression rate of a dilute packing, 1/t_i
   double target_packing = 0.8;       ///< IsotropicCompression stops shrinking here
 };

@@ -1,0 +1,303 @@
+// The optimised pair kernels (blocked, vectorised, reading the grain view) against a plain scalar
+// per-pair loop written here from the contact law of physics-notes.md, on a random dense sheared
+// packing with pairs straddling the Lees–Edwards boundary: frictional and frictionless agree to
+// round-off in double and within float tolerance in mixed precision, including the stress sums.
+// Also: a pair's force does not depend on where the list is split (the thread-count invariance
+// of the step rests on it), and the grain pass matches a scalar leapfrog.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "engine_fixtures.h"
+#include "kernels/integrate.h"
+#include "kernels/pair_forces.h"
+
+namespace shearcell {
+namespace {
+
+/// One pair's result.
+struct PairResult {
+  double fx = 0, fy = 0, ft = 0, spring = 0;
+};
+
+struct ReferenceSums {
+  double vxx = 0, vxy = 0, vyx = 0, vyy = 0;
+  std::int64_t contacts = 0;
+};
+
+/// The reference: the textbook formulas, one pair at a time, without the kernel's helpers.
+std::vector<PairResult> reference_forces(const Simulation& sim, bool friction, ReferenceSums& sums) {
+  const Grains& g = sim.grains;
+  const NeighborList& l = sim.list;
+  const LeesEdwardsBox& box = sim.box;
+  const ContactParameters& law = sim.parameters().law;
+  const double dt = sim.parameters().dt;
+  std::vector<PairResult> out(l.pairs());
+  sums = {};
+  for (std::size_t p = 0; p < l.pairs(); ++p) {
+    const std::size_t i = l.pair_i[p], j = l.pair_j[p];
+    // Minimum image: the copy of j whose y is nearest, shifted by the offset per cell crossed,
+    // and moving gamma_dot H faster per cell up.
+    double dy = g.y[j] - g.y[i];
+    const double images = std::round(dy / box.height);
+    dy -= images * box.height;
+    double dx = g.x[j] - g.x[i] - images * box.offset;
+    dx -= box.length * std::round(dx / box.length);
+    const double dvx = g.vx_est[j] - g.vx_est[i] - images * box.shear_rate * box.height;
+    const double dvy = g.vy_est[j] - g.vy_est[i];
+    const double r = std::sqrt(dx * dx + dy * dy);
+    const double overlap = g.radius[i] + g.radius[j] - r;
+    PairResult& res = out[p];
+    if (overlap <= 0) continue;  // not touching: no force, the spring is forgotten
+    const double nx = dx / r, ny = dy / r;
+    const double vn = dvx * nx + dvy * ny;
+    const double fn = std::max(0.0, law.normal_stiffness * overlap - l.damping[p] * vn);
+    res.fx = fn * nx;
+    res.fy = fn * ny;
+    if (friction) {
+      // t = (-n_y, n_x); v_t of j's contact point relative to i's.
+      const double vt = -dvx * ny + dvy * nx -
+                        (g.omega_est[i] * g.radius[i] + g.omega_est[j] * g.radius[j]);
+      double xi = l.spring[p] + vt * dt;
+      double ft = -law.tangential_stiffness * xi;
+      const double cap = law.friction * fn;
+      if (std::fabs(ft) > cap) {
+        ft = ft > 0 ? cap : -cap;
+        xi = -ft / law.tangential_stiffness;
+      }
+      res.ft = ft;
+      res.spring = xi;
+      res.fx -= ft * ny;
+      res.fy += ft * nx;
+    }
+    sums.vxx += res.fx * dx;
+    sums.vxy += res.fx * dy;
+    sums.vyx += res.fy * dx;
+    sums.vyy += res.fy * dy;
+    ++sums.contacts;
+  }
+  return out;
+}
+
+/// The engine's kernel over the whole list, split at `splits` (each piece a separate call, as
+/// the threads' chunks are), with or without the grain view.
+template <class Law, class Real>
+std::vector<PairResult> kernel_forces(Simulation& sim, bool use_view, const std::vector<std::size_t>& splits,
+                                      PairSums& sums) {
+  Grains& g = sim.grains;
+  NeighborList& l = sim.list;
+  // The view as the engine's grain pass leaves it.
+  std::vector<double, AlignedAllocator<double>> view(GrainView::kStride * g.size());
+  store_grain_view(view.data(), 0, g.size(), g.x.data(), g.y.data(), g.vx_est.data(), g.vy_est.data(),
+                   Law::kFriction ? g.omega_est.data() : nullptr, g.radius.data());
+  PairForceInput in{g.x.data(),      g.y.data(),         g.vx_est.data(), g.vy_est.data(),
+                    g.omega_est.data(), g.radius.data(), l.pair_i.data(), l.pair_j.data(),
+                    l.damping.data()};
+  if (use_view) in.view = view.data();
+  std::vector<double> fx(l.pairs()), fy(l.pairs()), ft(l.pairs()), spring(l.spring.begin(), l.spring.end());
+  const PairForceOutput out{fx.data(), fy.data(), Law::kFriction ? ft.data() : nullptr,
+                            Law::kFriction ? spring.data() : nullptr};
+  sums = {};
+  std::size_t begin = 0;
+  std::vector<std::size_t> ends = splits;
+  ends.push_back(l.pairs());
+  for (std::size_t end : ends) {
+    sums += compute_pair_forces<Law, Real, true>(sim.box, sim.parameters().law, sim.parameters().dt,
+                                                 in, out, begin, end);
+    begin = end;
+  }
+  std::vector<PairResult> res(l.pairs());
+  for (std::size_t p = 0; p < l.pairs(); ++p)
+    res[p] = {fx[p], fy[p], Law::kFriction ? ft[p] : 0.0, Law::kFriction ? spring[p] : 0.0};
+  return res;
+}
+
+/// A dense frictional or frictionless packing sheared fast enough that the offset is well away
+/// from zero, with random velocities and spins on top of the shear flow so that every term of the
+/// contact law is exercised.
+Simulation sheared_packing(bool friction) {
+  Simulation sim;
+  testing::dense_packing(sim, 400, 1.0, 0.84, friction, 7, 0.3);
+  for (int k = 0; k < 300; ++k) sim.advance();
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  Grains& g = sim.grains;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    g.vx_est[k] += u(rng);
+    g.vy_est[k] += u(rng);
+    if (friction) g.omega_est[k] += u(rng);
+  }
+  return sim;
+}
+
+std::int64_t image_pairs(const Simulation& sim) {
+  std::int64_t count = 0;
+  for (std::size_t p = 0; p < sim.list.pairs(); ++p) {
+    const std::size_t i = sim.list.pair_i[p], j = sim.list.pair_j[p];
+    count += std::fabs(sim.grains.y[j] - sim.grains.y[i]) > 0.5 * sim.box.height ? 1 : 0;
+  }
+  return count;
+}
+
+/// Largest |kernel - reference| over all pairs and components, and the force scale.
+double worst_difference(const std::vector<PairResult>& a, const std::vector<PairResult>& b, double& scale) {
+  double worst = 0;
+  scale = 0;
+  for (std::size_t p = 0; p < a.size(); ++p) {
+    scale = std::max({scale, std::fabs(b[p].fx), std::fabs(b[p].fy)});
+    worst = std::max({worst, std::fabs(a[p].fx - b[p].fx), std::fabs(a[p].fy - b[p].fy),
+                      std::fabs(a[p].ft - b[p].ft), std::fabs(a[p].spring - b[p].spring) * 500.0});
+  }
+  return worst;
+}
+
+template <class Law, class Real>
+void check_against_reference(double tolerance) {
+  Simulation sim = sheared_packing(Law::kFriction);
+  ASSERT_GT(sim.box.offset, 0.05 * sim.box.length) << "the offset should be well away from zero";
+  ASSERT_GT(image_pairs(sim), 10) << "the scene must have pairs straddling the boundary";
+  ReferenceSums ref_sums;
+  const std::vector<PairResult> ref = reference_forces(sim, Law::kFriction, ref_sums);
+  ASSERT_GT(ref_sums.contacts, 300);
+  for (bool use_view : {true, false}) {
+    PairSums sums;
+    const std::vector<PairResult> got = kernel_forces<Law, Real>(sim, use_view, {}, sums);
+    double scale = 0;
+    const double worst = worst_difference(got, ref, scale);
+    EXPECT_LT(worst, tolerance * scale) << (use_view ? "grain view" : "grain arrays");
+    EXPECT_EQ(sums.contacts, ref_sums.contacts);
+    const double virial_scale = std::fabs(ref_sums.vxx) + std::fabs(ref_sums.vyy);
+    EXPECT_NEAR(sums.virial_xx, ref_sums.vxx, tolerance * virial_scale);
+    EXPECT_NEAR(sums.virial_xy, ref_sums.vxy, tolerance * virial_scale);
+    EXPECT_NEAR(sums.virial_yx, ref_sums.vyx, tolerance * virial_scale);
+    EXPECT_NEAR(sums.virial_yy, ref_sums.vyy, tolerance * virial_scale);
+  }
+}
+
+TEST(KernelReference, FrictionalDoubleMatchesScalarLoop) {
+  check_against_reference<FrictionalLaw, double>(1e-12);
+}
+TEST(KernelReference, FrictionlessDoubleMatchesScalarLoop) {
+  check_against_reference<FrictionlessLaw, double>(1e-12);
+}
+TEST(KernelReference, FrictionalMixedWithinFloatTolerance) {
+  check_against_reference<FrictionalLaw, float>(2e-5);
+}
+TEST(KernelReference, FrictionlessMixedWithinFloatTolerance) {
+  check_against_reference<FrictionlessLaw, float>(2e-5);
+}
+
+TEST(KernelReference, PairForceDoesNotDependOnTheSplit) {
+  // The engine splits the list over threads; blocks and padding must not change a single bit.
+  for (bool friction : {true, false}) {
+    Simulation sim = sheared_packing(friction);
+    PairSums sums;
+    auto run = [&](const std::vector<std::size_t>& splits, bool mixed) {
+      if (friction)
+        return mixed ? kernel_forces<FrictionalLaw, float>(sim, true, splits, sums)
+                     : kernel_forces<FrictionalLaw, double>(sim, true, splits, sums);
+      return mixed ? kernel_forces<FrictionlessLaw, float>(sim, true, splits, sums)
+                   : kernel_forces<FrictionlessLaw, double>(sim, true, splits, sums);
+    };
+    for (bool mixed : {false, true}) {
+      const std::vector<PairResult> whole = run({}, mixed);
+      for (const std::vector<std::size_t>& splits :
+           {std::vector<std::size_t>{1}, {7, 100}, {13, 31, 257, 600}, {129, 130, 131}}) {
+        const std::vector<PairResult> split = run(splits, mixed);
+        for (std::size_t p = 0; p < whole.size(); ++p) {
+          ASSERT_EQ(whole[p].fx, split[p].fx) << "pair " << p << (mixed ? " (mixed)" : "");
+          ASSERT_EQ(whole[p].fy, split[p].fy) << "pair " << p;
+          ASSERT_EQ(whole[p].ft, split[p].ft) << "pair " << p;
+          ASSERT_EQ(whole[p].spring, split[p].spring) << "pair " << p;
+        }
+      }
+    }
+  }
+}
+
+TEST(KernelReference, EngineStepMatchesScalarLoop) {
+  // The engine's own pair pass: threads, blocks, and the grain view its grain pass just wrote.
+  for (int threads : {1, 2}) {
+    omp_set_num_threads(threads);
+    const Simulation before = sheared_packing(true);
+    Simulation sim = before;
+    sim.advance();
+    ASSERT_EQ(sim.list.builds, before.list.builds) << "the step should not rebuild";
+    // The pair pass's inputs: the moved grains, and the springs as they were before it.
+    Simulation inputs = sim;
+    inputs.list.spring = before.list.spring;
+    ReferenceSums ref_sums;
+    const std::vector<PairResult> ref = reference_forces(inputs, true, ref_sums);
+    ASSERT_GT(ref_sums.contacts, 300);
+    std::vector<PairResult> got(ref.size());
+    for (std::size_t p = 0; p < ref.size(); ++p)
+      got[p] = {sim.list.fx[p], sim.list.fy[p], sim.list.ft[p], sim.list.spring[p]};
+    double scale = 0;
+    const double worst = worst_difference(got, ref, scale);
+    EXPECT_LT(worst, 1e-12 * scale) << threads << " threads";
+  }
+  omp_set_num_threads(1);
+}
+
+TEST(KernelReference, GrainPassMatchesScalarLeapfrog) {
+  for (bool friction : {true, false}) {
+    Simulation sim = sheared_packing(friction);
+    const Simulation start = sim;
+    const double dt = sim.parameters().dt;
+    sim.advance();
+    // The same step by hand: forces summed per grain, then kick, drift, wrap.
+    const Grains& g0 = start.grains;
+    const NeighborList& l = start.list;
+    const LeesEdwardsBox& box = start.box;
+    std::vector<double> fx(g0.size(), 0.0), fy(g0.size(), 0.0), torque(g0.size(), 0.0);
+    for (std::size_t p = 0; p < l.pairs(); ++p) {
+      const std::size_t i = l.pair_i[p], j = l.pair_j[p];
+      fx[j] += l.fx[p];
+      fy[j] += l.fy[p];
+      fx[i] -= l.fx[p];
+      fy[i] -= l.fy[p];
+      if (friction) {
+        torque[i] -= g0.radius[i] * l.ft[p];
+        torque[j] -= g0.radius[j] * l.ft[p];
+      }
+    }
+    double worst_x = 0, worst_v = 0;
+    for (std::size_t k = 0; k < g0.size(); ++k) {
+      // The slots are unchanged unless the step rebuilt with a re-sort; the fixture's state
+      // rebuilds rarely, so compare by id.
+      std::size_t s = 0;
+      while (sim.grains.id[s] != g0.id[k]) ++s;
+      double vx = g0.vx[k] + dt * fx[k] * g0.inv_mass[k];
+      const double vy = g0.vy[k] + dt * fy[k] * g0.inv_mass[k];
+      double x = g0.x[k] + dt * vx, y = g0.y[k] + dt * vy;
+      LeesEdwardsBox after = box;
+      after.offset = std::fmod(box.offset + box.shear_rate * box.height * dt, box.length);
+      if (y >= box.height) {
+        y -= box.height;
+        x -= after.offset;
+        vx -= box.shear_rate * box.height;
+      } else if (y < 0) {
+        y += box.height;
+        x += after.offset;
+        vx += box.shear_rate * box.height;
+      }
+      x -= box.length * std::floor(x / box.length);
+      worst_x = std::max({worst_x, std::fabs(sim.grains.x[s] - x), std::fabs(sim.grains.y[s] - y)});
+      worst_v = std::max({worst_v, std::fabs(sim.grains.vx[s] - vx), std::fabs(sim.grains.vy[s] - vy)});
+      if (friction) {
+        const double w = g0.omega[k] + dt * torque[k] * g0.inv_inertia[k];
+        worst_v = std::max(worst_v, std::fabs(sim.grains.omega[s] - w));
+      }
+    }
+    EXPECT_LT(worst_x, 1e-12) << (friction ? "frictional" : "frictionless");
+    EXPECT_LT(worst_v, 1e-10) << (friction ? "frictional" : "frictionless");
+  }
+}
+
+}  // namespace
+}  // namespace shearcell
