@@ -72,9 +72,9 @@ inline std::map<std::pair<std::int64_t, std::int64_t>, PairRecord> pair_records(
 /// A dense random packing: grains placed at low packing, then compressed isotropically to
 /// `packing` with damping, in a cell of the given shape.
 inline void dense_packing(Simulation& sim, std::int64_t n, double aspect, double packing, bool friction,
-                          std::uint64_t seed, double shear_rate = 0.0) {
+                          std::uint64_t seed, double shear_rate = 0.0, double polydispersity = 0.2) {
   std::mt19937_64 rng(seed);
-  const std::vector<double> d = draw_diameters(n, 0.2, rng);
+  const std::vector<double> d = draw_diameters(n, polydispersity, rng);
   make_grains(sim.grains, d, friction);
   double area = 0;
   for (double v : d) area += std::numbers::pi * v * v / 4.0;
@@ -82,6 +82,9 @@ inline void dense_packing(Simulation& sim, std::int64_t n, double aspect, double
   sim.box = {aspect * height, height, 0.0, 0.0};
   place_randomly(sim.grains, sim.box.length, sim.box.height, rng);
   SimulationParameters p = default_parameters(friction);
+  // The step follows the smallest pair of this size range.
+  const double m_min = std::numbers::pi * (1 - polydispersity) * (1 - polydispersity) / 4.0;
+  p.dt = 0.02 * contact_durations(0.5 * m_min, 1000.0, p.law.damping_ratio).half_period;
   p.sample_interval = 5;
   p.target_packing = packing;
   p.compression_rate = 0.05;

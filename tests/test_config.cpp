@@ -112,8 +112,9 @@ std::string read_file(const fs::path& path) {
 // ---- Defaults -----------------------------------------------------------------------------------
 
 TEST(ConfigDefaults, EmptyTextGivesTheDefaults) {
-  expect_identical(parse_config("", "empty.toml"), SceneConfig{});
-  expect_identical(parse_config("# only a comment\n\n[contact]\n", "sparse.toml"), SceneConfig{});
+  ASSERT_NO_FATAL_FAILURE(expect_identical(parse_config("", "empty.toml"), SceneConfig{}));
+  ASSERT_NO_FATAL_FAILURE(
+      expect_identical(parse_config("# only a comment\n\n[contact]\n", "sparse.toml"), SceneConfig{}));
 }
 
 TEST(ConfigDefaults, DefaultsAreTheDocumentedOnes) {
@@ -499,7 +500,7 @@ void expect_round_trip(const SceneConfig& config) {
 }
 
 TEST(ConfigRoundTrip, Defaults) {
-  expect_round_trip(SceneConfig{});
+  ASSERT_NO_FATAL_FAILURE(expect_round_trip(SceneConfig{}));
 }
 
 TEST(ConfigRoundTrip, EveryKeyChanged) {

@@ -196,38 +196,11 @@ TEST(SmallestCell, JustAboveRunsCorrectly) {
   }
 }
 
-/// Dense random packing of n grains with polydispersity p (placed at packing 0.4, compressed with
-/// damping to `packing`), in a cell of aspect `aspect`, then sheared at `shear_rate`.
+/// Dense random packing of n frictional grains with polydispersity p, in a cell of aspect
+/// `aspect`, compressed to `packing`, then sheared at `shear_rate`.
 void sheared_packing(Simulation& sim, std::int64_t n, double p, double aspect, double packing,
                      double shear_rate, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  const std::vector<double> d = draw_diameters(n, p, rng);
-  make_grains(sim.grains, d, true);
-  double area = 0;
-  for (double v : d) area += std::numbers::pi * v * v / 4.0;
-  const double height = std::sqrt(area / 0.4 / aspect);
-  sim.box = {aspect * height, height, 0.0, 0.0};
-  place_randomly(sim.grains, sim.box.length, sim.box.height, rng);
-  SimulationParameters params = testing::default_parameters(true);
-  const double m_min = std::numbers::pi * (1 - p) * (1 - p) / 4.0;
-  params.dt = 0.02 * contact_durations(0.5 * m_min, 1000.0, params.law.damping_ratio).half_period;
-  params.sample_interval = 5;
-  params.target_packing = packing;
-  params.compression_rate = 0.05;
-  sim.set_parameters(params);
-  sim.control = CellControl::IsotropicCompression;
-  sim.velocity_decay_time = 0.5;
-  sim.prime();
-  while (sim.packing_fraction() < packing * (1 - 1e-12)) sim.advance();
-  for (int k = 0; k < 500; ++k) sim.advance();
-  sim.control = CellControl::Fixed;
-  sim.velocity_decay_time = 0;
-  sim.box.shear_rate = shear_rate;
-  for (std::size_t k = 0; k < sim.grains.size(); ++k) {
-    sim.grains.vx[k] += streaming_velocity(sim.box, sim.grains.y[k]);
-    sim.grains.vx_est[k] = sim.grains.vx[k];
-  }
-  sim.recompute_forces();
+  testing::dense_packing(sim, n, aspect, packing, true, seed, shear_rate, p);
 }
 
 /// Every pair that touches (brute force over all pairs, minimum image) is in the list exactly once

@@ -76,7 +76,7 @@ TEST(DelaunayAgainstCgal, RandomPlanarSet) {
     x[i] = u(rng);
     y[i] = u(rng);
   }
-  expect_same_planar_edges(x, y);
+  ASSERT_NO_FATAL_FAILURE(expect_same_planar_edges(x, y));
 }
 
 TEST(DelaunayAgainstCgal, ClusteredPlanarSet) {
@@ -92,7 +92,7 @@ TEST(DelaunayAgainstCgal, ClusteredPlanarSet) {
       y.push_back(cy + scale * spread(rng));
     }
   }
-  expect_same_planar_edges(x, y);
+  ASSERT_NO_FATAL_FAILURE(expect_same_planar_edges(x, y));
 }
 
 // The lowest (grain, j, i) vertex of a triangle, as our kept rule orders them.
@@ -151,7 +151,7 @@ TEST(DelaunayAgainstCgal, ShearedPeriodicFrames) {
       x[i] = ux(rng);
       y[i] = uy(rng);
     }
-    expect_periodic_frame_matches_cgal(x, y, box);
+    ASSERT_NO_FATAL_FAILURE(expect_periodic_frame_matches_cgal(x, y, box));
   }
 }
 
@@ -172,7 +172,7 @@ TEST(DelaunayAgainstCgal, DenseShearedPacking) {
       y.push_back(py);
     }
   }
-  expect_periodic_frame_matches_cgal(x, y, box);
+  ASSERT_NO_FATAL_FAILURE(expect_periodic_frame_matches_cgal(x, y, box));
 }
 
 }  // namespace
