@@ -505,7 +505,7 @@ TEST(ConfigRoundTrip, Defaults) {
 
 TEST(ConfigRoundTrip, EveryKeyChanged) {
   const SceneConfig changed = every_key_changed();
-  expect_round_trip(changed);
+  ASSERT_NO_FATAL_FAILURE(expect_round_trip(changed));
 
   // The changed config really changes every key: to_toml() writes the keys in the same order, one
   // line each after its description, so every such line must differ from the defaults' line.
@@ -536,7 +536,7 @@ TEST(ConfigRoundTrip, DoublesComeBackBitForBit) {
   config.cell.height = std::nextafter(20.0, 21.0);
   config.run.steady_strain = 0.0;
   config.output.frame_interval = 0.0;  // "no frames", written as 0, not left out
-  expect_round_trip(config);
+  ASSERT_NO_FATAL_FAILURE(expect_round_trip(config));
 }
 
 TEST(ConfigRoundTrip, EveryKeyIsWrittenAfterItsDescription) {

@@ -143,14 +143,14 @@ TEST(Delaunay2D, RandomPoints) {
   const Points p = uniform_points(2000, 1.0, 1.0, 1);
   Delaunay2D dt;
   dt.triangulate(p.x, p.y);
-  expect_planar_delaunay(dt, p);
+  ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, p));
 }
 
 TEST(Delaunay2D, ClusteredPoints) {
   const Points p = clustered_points(2000, 2);
   Delaunay2D dt;
   dt.triangulate(p.x, p.y);
-  expect_planar_delaunay(dt, p);
+  ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, p));
 }
 
 TEST(Delaunay2D, SquareLatticeIsCocircularEverywhere) {
@@ -166,7 +166,7 @@ TEST(Delaunay2D, SquareLatticeIsCocircularEverywhere) {
   for (const std::size_t i : perm) shuffled.add(p.x[i], p.y[i]);
   Delaunay2D dt;
   dt.triangulate(shuffled.x, shuffled.y);
-  expect_planar_delaunay(dt, shuffled);
+  ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, shuffled));
   EXPECT_EQ(dt.triangles().size(), 2u * 39 * 39);  // every unit square split in two
 }
 
@@ -187,7 +187,7 @@ TEST(Delaunay2D, CocircularLatticePointsAndCentre) {
   p.add(-1000, 0);  // collinear with the centre
   Delaunay2D dt;
   dt.triangulate(p.x, p.y);
-  expect_planar_delaunay(dt, p);
+  ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, p));
 }
 
 TEST(Delaunay2D, CollinearRowsAndDuplicates) {
@@ -200,7 +200,7 @@ TEST(Delaunay2D, CollinearRowsAndDuplicates) {
   Delaunay2D dt;
   dt.triangulate(p.x, p.y);
   EXPECT_EQ(dt.duplicates().size(), 51u);
-  expect_planar_delaunay(dt, p);
+  ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, p));
 
   Points line;
   for (int i = 0; i < 20; ++i) line.add(i, 2 * i);
@@ -325,7 +325,7 @@ TEST(PeriodicDelaunay, RandomSquareBoxUnsheared) {
   const LeesEdwardsBox box{40.0, 40.0, 0.0, 0.0};
   const Points p = uniform_points(1500, box.length, box.height, 4);
   PeriodicDelaunay dt;
-  expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+  ASSERT_NO_FATAL_FAILURE(expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box));
 }
 
 TEST(PeriodicDelaunay, RandomShearedBoxes) {
@@ -334,7 +334,7 @@ TEST(PeriodicDelaunay, RandomShearedBoxes) {
     const LeesEdwardsBox box{60.0, 25.0, shear_fraction * 60.0, 0.1};
     const Points p = uniform_points(1500, box.length, box.height, 5);
     PeriodicDelaunay dt;
-    expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+    ASSERT_NO_FATAL_FAILURE(expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box));
   }
 }
 
@@ -343,7 +343,7 @@ TEST(PeriodicDelaunay, DenseShearedPacking) {
   const Points p = jittered_lattice(50, 40, 1.0, 0.2, 6, box);
   box.offset = 0.37 * box.length;
   PeriodicDelaunay dt;
-  expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+  ASSERT_NO_FATAL_FAILURE(expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box));
   EXPECT_LT(dt.margin(), 3.0);  // a dense packing needs a thin ghost layer
   EXPECT_GT(dt.extended_points().size(), p.size());
 }
@@ -361,7 +361,7 @@ TEST(PeriodicDelaunay, GrainsExactlyOnTheCellEdges) {
     p.add(box.length * along(rng), box.height);
   }
   PeriodicDelaunay dt;
-  expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+  ASSERT_NO_FATAL_FAILURE(expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box));
 }
 
 TEST(PeriodicDelaunay, SquareLatticeWithIntegerAndFractionalOffsets) {
@@ -377,7 +377,7 @@ TEST(PeriodicDelaunay, SquareLatticeWithIntegerAndFractionalOffsets) {
     }
     PeriodicDelaunay dt;
     const PeriodicTriangulation& tri = dt.triangulate(p.x, p.y, box);
-    expect_torus_triangulation(tri, p, box);
+    ASSERT_NO_FATAL_FAILURE(expect_torus_triangulation(tri, p, box));
     if (offset == 0.0 || offset == 7.0) {
       for (std::size_t t = 0; t < tri.size(); ++t) {
         const auto& v = tri.triangles[t];
@@ -397,7 +397,7 @@ TEST(PeriodicDelaunay, NonDyadicLatticeAndShift) {
     for (int j = 0; j < 24; ++j) p.add(0.1 * i, 0.1 * j);
   }
   PeriodicDelaunay dt;
-  expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+  ASSERT_NO_FATAL_FAILURE(expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box));
 }
 
 TEST(PeriodicDelaunay, NearCocircularTrapezoidsAcrossTheShearedEdge) {
@@ -412,7 +412,7 @@ TEST(PeriodicDelaunay, NearCocircularTrapezoidsAcrossTheShearedEdge) {
       for (int j = 0; j < 24; ++j) p.add(i + 0.1, j);
     }
     PeriodicDelaunay dt;
-    expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box);
+    ASSERT_NO_FATAL_FAILURE(expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box));
   }
 }
 

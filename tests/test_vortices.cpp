@@ -303,7 +303,7 @@ TEST(VortexDetector, RigidPatchInsideTheCellIsOneVortex) {
       rotating_patch(lattice.box, lattice.x, lattice.y, 11.3, 10.1, 3.6, 0.7, 0.5, 5);
   VortexDetector detector;
   detector.detect(lattice.x, lattice.y, motion.vx, motion.vy, lattice.box, lattice.triangulation);
-  expect_patch_is_one_vortex(detector, motion, lattice.triangulation);
+  ASSERT_NO_FATAL_FAILURE(expect_patch_is_one_vortex(detector, motion, lattice.triangulation));
 }
 
 TEST(VortexDetector, RigidPatchAcrossTheShearedBoundaryIsOneVortex) {
@@ -320,7 +320,7 @@ TEST(VortexDetector, RigidPatchAcrossTheShearedBoundaryIsOneVortex) {
   ASSERT_EQ(images.size(), 2u) << "the patch must straddle the sheared boundary";
   VortexDetector detector;
   detector.detect(lattice.x, lattice.y, motion.vx, motion.vy, box, lattice.triangulation);
-  expect_patch_is_one_vortex(detector, motion, lattice.triangulation);
+  ASSERT_NO_FATAL_FAILURE(expect_patch_is_one_vortex(detector, motion, lattice.triangulation));
 
   // Control: ignoring the boundary's velocity jump breaks the patch along the boundary.
   LeesEdwardsBox uncorrected = box;
@@ -419,7 +419,7 @@ TEST(VortexDetectorWithDelaunay, RigidPatchAcrossTheShearedBoundaryIsOneVortex) 
     VortexDetector detector;
     detector.detect(x, y, motion.vx, motion.vy, box, triangulation);
     EXPECT_EQ(detector.edge_count(), 3 * x.size());
-    expect_patch_is_one_vortex(detector, motion, triangulation);
+    ASSERT_NO_FATAL_FAILURE(expect_patch_is_one_vortex(detector, motion, triangulation));
   }
 }
 #endif
