@@ -97,8 +97,12 @@ class Interrupt : public ::testing::Test {
 };
 std::filesystem::path* Interrupt::dir_ = nullptr;
 
-TEST_F(Interrupt, SigintCheckpointsAndResumesBitForBit) { ASSERT_NO_FATAL_FAILURE(interrupt_and_resume(SIGINT, 130, "sigint")); }
-TEST_F(Interrupt, SigtermCheckpointsAndResumesBitForBit) { ASSERT_NO_FATAL_FAILURE(interrupt_and_resume(SIGTERM, 143, "sigterm")); }
+TEST_F(Interrupt, SigintCheckpointsAndResumesBitForBit) {
+  ASSERT_NO_FATAL_FAILURE(interrupt_and_resume(SIGINT, 130, "sigint"));
+}
+TEST_F(Interrupt, SigtermCheckpointsAndResumesBitForBit) {
+  ASSERT_NO_FATAL_FAILURE(interrupt_and_resume(SIGTERM, 143, "sigterm"));
+}
 TEST_F(Interrupt, KillNineLosesAtMostOneIntervalAndResumesBitForBit) {
   ASSERT_NO_FATAL_FAILURE(interrupt_and_resume(SIGKILL, 128 + SIGKILL, "kill9"));
 }
