@@ -47,9 +47,9 @@ template <class Law, class Real, bool kSample>
 PairSums pair_pass(Simulation& sim) {
   Grains& g = sim.grains;
   NeighborList& l = sim.list;
-  PairForceInput in{g.x.data(),      g.y.data(),         g.vx_est.data(), g.vy_est.data(),
-                    g.omega_est.data(), g.radius.data(), l.pair_i.data(), l.pair_j.data(),
-                    l.damping.data()};
+  PairForceInput in{g.x.data(),      g.y.data(),         g.vx_est.data(),
+                    g.vy_est.data(), g.omega_est.data(), g.radius.data(),
+                    l.pair_i.data(), l.pair_j.data(),    l.damping.data()};
   in.view = l.grain_view.data();
   const PairForceOutput out{l.fx.data(), l.fy.data(), l.ft.data(), l.spring.data()};
   const int threads = omp_get_max_threads();
@@ -57,7 +57,7 @@ PairSums pair_pass(Simulation& sim) {
   PairSums total;
 #pragma omp parallel num_threads(threads)
   {
-    const auto [lo, hi] = engine_chunk(n, omp_get_thread_num(), threads);
+    const auto [lo, hi] = engine_chunk(n, omp_get_thread_num(), omp_get_num_threads());
     const PairSums s = compute_pair_forces<Law, Real, kSample>(
         sim.box, sim.parameters().law, sim.parameters().dt, in, out, lo, hi);
 #pragma omp critical
@@ -95,13 +95,20 @@ void BM_Integrate(benchmark::State& state) {
   LeesEdwardsBox after = sim.box;
   after.offset += sim.box.shear_rate * sim.box.height * sim.parameters().dt;
   const GrainPassControl c{sim.box, after, sim.parameters().dt, 1.0, 1.0, 1.0};
-  const GrainPassInput in{l.fx.data(),        l.fy.data(),        l.ft.data(),
-                          l.row_start.data(), l.col_start.data(), l.col_pairs.data(),
-                          g.radius.data(),    g.mass.data(),      g.inv_mass.data(),
-                          g.inv_inertia.data()};
-  GrainPassState s{g.x.data(),       g.y.data(),       g.vx.data(),        g.vy.data(),
-                   g.omega.data(),   g.vx_est.data(),  g.vy_est.data(),    g.omega_est.data(),
-                   g.skin_ux.data(), g.skin_uy.data(), g.displacement_y.data()};
+  const GrainPassInput in{
+      l.fx.data(),        l.fy.data(),     l.ft.data(),   l.row_start.data(), l.col_start.data(),
+      l.col_pairs.data(), g.radius.data(), g.mass.data(), g.inv_mass.data(),  g.inv_inertia.data()};
+  GrainPassState s{g.x.data(),
+                   g.y.data(),
+                   g.vx.data(),
+                   g.vy.data(),
+                   g.omega.data(),
+                   g.vx_est.data(),
+                   g.vy_est.data(),
+                   g.omega_est.data(),
+                   g.skin_ux.data(),
+                   g.skin_uy.data(),
+                   g.displacement_y.data()};
   s.view = l.grain_view.data();  // the engine's grain pass writes the view too
   const std::size_t n = g.size();
   std::int64_t calls = 0;
@@ -115,9 +122,9 @@ void BM_Integrate(benchmark::State& state) {
 #pragma omp parallel num_threads(threads) reduction(max : max_u2)
     {
       const int t = omp_get_thread_num();
-      const auto [lo, hi] = engine_chunk(n, t, threads);
-      max_u2 = std::max(max_u2,
-                        integrate_grains<kFriction, false>(c, in, s, lo, hi).max_skin_displacement_sq);
+      const auto [lo, hi] = engine_chunk(n, t, omp_get_num_threads());
+      max_u2 = std::max(
+          max_u2, integrate_grains<kFriction, false>(c, in, s, lo, hi).max_skin_displacement_sq);
     }
     benchmark::DoNotOptimize(max_u2);
   }
@@ -146,7 +153,8 @@ void BM_FullStep(benchmark::State& state) {
   for (auto _ : state) sim.advance();
   set_counters(state, sim, static_cast<double>(sim.grains.size()));
   state.counters["steps_per_build"] =
-      static_cast<double>(state.iterations()) / static_cast<double>(std::max<std::int64_t>(1, sim.list.builds - builds));
+      static_cast<double>(state.iterations()) /
+      static_cast<double>(std::max<std::int64_t>(1, sim.list.builds - builds));
 }
 
 void kernel_sizes(benchmark::internal::Benchmark* b) {
@@ -165,19 +173,35 @@ void step_sizes(benchmark::internal::Benchmark* b) {
   b->UseRealTime();
 }
 
-BENCHMARK(BM_PairForces<FrictionalLaw, double>)->Name("PairForces/Frictional/Double")->Apply(kernel_sizes);
-BENCHMARK(BM_PairForces<FrictionalLaw, float>)->Name("PairForces/Frictional/Mixed")->Apply(kernel_sizes);
-BENCHMARK(BM_PairForces<FrictionlessLaw, double>)->Name("PairForces/Frictionless/Double")->Apply(kernel_sizes);
-BENCHMARK(BM_PairForces<FrictionlessLaw, float>)->Name("PairForces/Frictionless/Mixed")->Apply(kernel_sizes);
+BENCHMARK(BM_PairForces<FrictionalLaw, double>)
+    ->Name("PairForces/Frictional/Double")
+    ->Apply(kernel_sizes);
+BENCHMARK(BM_PairForces<FrictionalLaw, float>)
+    ->Name("PairForces/Frictional/Mixed")
+    ->Apply(kernel_sizes);
+BENCHMARK(BM_PairForces<FrictionlessLaw, double>)
+    ->Name("PairForces/Frictionless/Double")
+    ->Apply(kernel_sizes);
+BENCHMARK(BM_PairForces<FrictionlessLaw, float>)
+    ->Name("PairForces/Frictionless/Mixed")
+    ->Apply(kernel_sizes);
 // The stress-sampling variant (one step in sample_interval).
-BENCHMARK(BM_PairForces<FrictionalLaw, double, true>)->Name("PairForces/Frictional/Double/Sampled")->Apply(kernel_sizes);
+BENCHMARK(BM_PairForces<FrictionalLaw, double, true>)
+    ->Name("PairForces/Frictional/Double/Sampled")
+    ->Apply(kernel_sizes);
 BENCHMARK(BM_Integrate<true>)->Name("Integrate/Frictional")->Apply(kernel_sizes);
 BENCHMARK(BM_Integrate<false>)->Name("Integrate/Frictionless")->Apply(kernel_sizes);
 BENCHMARK(BM_NeighborBuild<false>)->Name("NeighborBuild")->Apply(kernel_sizes);
 BENCHMARK(BM_NeighborBuild<true>)->Name("NeighborBuild/Sort")->Apply(kernel_sizes);
-BENCHMARK(BM_FullStep<true, Precision::Double>)->Name("FullStep/Frictional/Double")->Apply(step_sizes);
-BENCHMARK(BM_FullStep<true, Precision::Mixed>)->Name("FullStep/Frictional/Mixed")->Apply(step_sizes);
-BENCHMARK(BM_FullStep<false, Precision::Double>)->Name("FullStep/Frictionless/Double")->Apply(step_sizes);
+BENCHMARK(BM_FullStep<true, Precision::Double>)
+    ->Name("FullStep/Frictional/Double")
+    ->Apply(step_sizes);
+BENCHMARK(BM_FullStep<true, Precision::Mixed>)
+    ->Name("FullStep/Frictional/Mixed")
+    ->Apply(step_sizes);
+BENCHMARK(BM_FullStep<false, Precision::Double>)
+    ->Name("FullStep/Frictionless/Double")
+    ->Apply(step_sizes);
 
 }  // namespace
 }  // namespace shearcell::bench

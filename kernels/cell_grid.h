@@ -49,9 +49,11 @@ struct StencilRange {
 /// wrap around x. The row above the top is the image above (y + H, x + offset), the row below the
 /// bottom the image below.
 template <class Visit>
-inline void for_each_stencil_range(const CellGrid& g, const LeesEdwardsBox& box, std::int32_t column,
-                                   std::int32_t row, Visit&& visit) {
-  auto floor_div = [](std::int32_t a, std::int32_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
+inline void for_each_stencil_range(const CellGrid& g, const LeesEdwardsBox& box,
+                                   std::int32_t column, std::int32_t row, Visit&& visit) {
+  auto floor_div = [](std::int32_t a, std::int32_t b) {
+    return a >= 0 ? a / b : -((-a + b - 1) / b);
+  };
   for (int drow = -1; drow <= 1; ++drow) {
     std::int32_t r = row + drow;
     std::int32_t first_column = column - 1, columns = 3;

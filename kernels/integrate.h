@@ -3,7 +3,8 @@
 // grain's pair forces in a fixed order, completes the previous step's velocity (v(n), used for
 // sampled kinetic stress), kicks to v(n + 1/2), drifts, applies the affine cell deformation of the
 // servo, brings grains back into the Lees–Edwards cell and accumulates the displacements the skin
-// test and the MSD need. One read and one write of every grain array per step.
+// test and the MSD need. One read and one write of every grain array per step, plus the grain
+// view the next pair pass reads (pair_forces.h).
 //
 // Scheme (velocity Verlet in leapfrog form, ARCHITECTURE.md): the state between steps is x(n),
 // v(n - 1/2) and the pair forces F(n) = F(x(n), v(n - 1/2)).
@@ -25,14 +26,15 @@ struct GrainPassInput {
   // Pair forces and the two halves of each grain's pair list.
   const double* __restrict pair_fx;
   const double* __restrict pair_fy;
-  const double* __restrict pair_ft;         ///< frictional only
+  const double* __restrict pair_ft;          ///< frictional only
   const std::int64_t* __restrict row_start;  ///< pairs [row_start[g], row_start[g+1]) have i = g
-  const std::int64_t* __restrict col_start;  ///< col_pairs[col_start[g] .. col_start[g+1]) have j = g
+  /// col_pairs[col_start[g] .. col_start[g+1]) have j = g
+  const std::int64_t* __restrict col_start;
   const std::int64_t* __restrict col_pairs;
   const double* __restrict radius;
   const double* __restrict mass;
   const double* __restrict inv_mass;
-  const double* __restrict inv_inertia;      ///< frictional only
+  const double* __restrict inv_inertia;  ///< frictional only
 };
 
 struct GrainPassState {
@@ -40,13 +42,13 @@ struct GrainPassState {
   double* __restrict y;
   double* __restrict vx;
   double* __restrict vy;
-  double* __restrict omega;          ///< frictional only
-  double* __restrict vx_est;         ///< v(n + 1) estimate for the next pair pass
+  double* __restrict omega;   ///< frictional only
+  double* __restrict vx_est;  ///< v(n + 1) estimate for the next pair pass
   double* __restrict vy_est;
-  double* __restrict omega_est;      ///< frictional only
-  double* __restrict skin_ux;        ///< non-affine displacement since the list was built
+  double* __restrict omega_est;  ///< frictional only
+  double* __restrict skin_ux;    ///< non-affine displacement since the list was built
   double* __restrict skin_uy;
-  double* __restrict displacement_y; ///< each grain's own accumulated y motion (for the MSD)
+  double* __restrict displacement_y;  ///< each grain's own accumulated y motion (for the MSD)
   /// Optional: the grain view the next pair pass reads (pair_forces.h), written as grains move.
   double* __restrict view = nullptr;
 };
@@ -55,8 +57,8 @@ struct GrainPassControl {
   LeesEdwardsBox box_before;  ///< the cell during this step (offset and H at time n)
   LeesEdwardsBox box_after;   ///< the cell at n + 1: offset advanced, H deformed by the servo
   double dt = 0;
-  double scale_x = 1.0;       ///< affine deformation of positions (isotropic compression only)
-  double scale_y = 1.0;       ///< H(n+1) / H(n)
+  double scale_x = 1.0;         ///< affine deformation of positions (isotropic compression only)
+  double scale_y = 1.0;         ///< H(n+1) / H(n)
   double velocity_decay = 1.0;  ///< exp(-dt / tau) viscous damping during preparation, else 1
 };
 
@@ -75,10 +77,13 @@ namespace detail {
 inline constexpr std::size_t kGrainBlock = 256;
 }  // namespace detail
 
-/// The grain pass over grains [begin, end), in blocks of kGrainBlock, each in two stages: a scalar
-/// gather of the pair forces (short loops of varying length, which SIMD would only mask) and the
-/// integration proper as one `omp simd` loop over the block. Each grain's result is independent of
-/// the block it falls in.
+/// The grain pass over grains [begin, end), in blocks of kGrainBlock, each in three stages: a
+/// scalar gather of the pair forces (short loops of varying length, which SIMD would only mask),
+/// the integration proper as one `omp simd` loop over the block, and the Lees–Edwards wrap of the
+/// few grains that left the cell; then the block's grain view. Each grain's result is independent
+/// of the block it falls in: every value of the vector loop is 64-bit, so its vector length is 8,
+/// and blocks start on multiples of 8 when `begin` does (the engine's chunks start on multiples of
+/// 16), which leaves only the last grains of the array to the remainder loop.
 template <bool kFriction, bool kSample>
 GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
                            const GrainPassState& s, std::size_t begin, std::size_t end) {

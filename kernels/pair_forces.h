@@ -39,13 +39,13 @@ struct PairForceInput {
   const double* __restrict y;
   const double* __restrict vx;
   const double* __restrict vy;
-  const double* __restrict omega;   ///< unused by frictionless laws
+  const double* __restrict omega;  ///< unused by frictionless laws
   const double* __restrict radius;
   const std::int32_t* __restrict pair_i;
   const std::int32_t* __restrict pair_j;
   const double* __restrict damping;  ///< eta_n per pair
-  /// Optional: the grain view (see GrainView); when given, the pair loop reads the grains' x, y, vx,
-  /// vy, omega and radius from it instead of from the arrays above.
+  /// Optional: the grain view (see GrainView); when given, the pair loop reads the grains' x, y,
+  /// vx, vy, omega and radius from it instead of from the arrays above.
   const double* __restrict view = nullptr;
 };
 
@@ -58,7 +58,7 @@ struct GrainView {
 };
 
 struct PairForceOutput {
-  double* __restrict fx;      ///< force on j (its opposite acts on i)
+  double* __restrict fx;  ///< force on j (its opposite acts on i)
   double* __restrict fy;
   double* __restrict ft;      ///< tangential force on j along t (frictional laws only)
   double* __restrict spring;  ///< tangential spring xi, updated in place (frictional laws only)
@@ -92,9 +92,11 @@ inline constexpr std::size_t kPairLanes = 32;
 /// v[k] = sqrt(v[k]) for k < n, n a multiple of 16 and v 64-byte aligned.
 inline void sqrt_block(double* __restrict v, std::size_t n) {
 #if defined(__AVX512F__)
-  for (std::size_t k = 0; k < n; k += 8) _mm512_store_pd(v + k, _mm512_maskz_sqrt_pd(0xFF, _mm512_load_pd(v + k)));
+  for (std::size_t k = 0; k < n; k += 8)
+    _mm512_store_pd(v + k, _mm512_maskz_sqrt_pd(0xFF, _mm512_load_pd(v + k)));
 #elif defined(__AVX__)
-  for (std::size_t k = 0; k < n; k += 4) _mm256_store_pd(v + k, _mm256_sqrt_pd(_mm256_load_pd(v + k)));
+  for (std::size_t k = 0; k < n; k += 4)
+    _mm256_store_pd(v + k, _mm256_sqrt_pd(_mm256_load_pd(v + k)));
 #elif defined(__SSE2__)
   for (std::size_t k = 0; k < n; k += 2) _mm_store_pd(v + k, _mm_sqrt_pd(_mm_load_pd(v + k)));
 #else
@@ -104,9 +106,11 @@ inline void sqrt_block(double* __restrict v, std::size_t n) {
 
 inline void sqrt_block(float* __restrict v, std::size_t n) {
 #if defined(__AVX512F__)
-  for (std::size_t k = 0; k < n; k += 16) _mm512_store_ps(v + k, _mm512_maskz_sqrt_ps(0xFFFF, _mm512_load_ps(v + k)));
+  for (std::size_t k = 0; k < n; k += 16)
+    _mm512_store_ps(v + k, _mm512_maskz_sqrt_ps(0xFFFF, _mm512_load_ps(v + k)));
 #elif defined(__AVX__)
-  for (std::size_t k = 0; k < n; k += 8) _mm256_store_ps(v + k, _mm256_sqrt_ps(_mm256_load_ps(v + k)));
+  for (std::size_t k = 0; k < n; k += 8)
+    _mm256_store_ps(v + k, _mm256_sqrt_ps(_mm256_load_ps(v + k)));
 #elif defined(__SSE2__)
   for (std::size_t k = 0; k < n; k += 4) _mm_store_ps(v + k, _mm_sqrt_ps(_mm_load_ps(v + k)));
 #else
@@ -117,8 +121,12 @@ inline void sqrt_block(float* __restrict v, std::size_t n) {
 #if defined(__AVX512F__)
 // GCC 12's unmasked forms of these intrinsics pass _mm512_undefined_pd(), which trips
 // -Wmaybe-uninitialized; the all-ones masked forms are the same instructions.
-inline __m512d unpack_low(__m512d a, __m512d b) { return _mm512_maskz_unpacklo_pd(0xFF, a, b); }
-inline __m512d unpack_high(__m512d a, __m512d b) { return _mm512_maskz_unpackhi_pd(0xFF, a, b); }
+inline __m512d unpack_low(__m512d a, __m512d b) {
+  return _mm512_maskz_unpacklo_pd(0xFF, a, b);
+}
+inline __m512d unpack_high(__m512d a, __m512d b) {
+  return _mm512_maskz_unpackhi_pd(0xFF, a, b);
+}
 /// 128-bit lanes (a[0], a[2], b[0], b[2]) for kOdd = 0, (a[1], a[3], b[1], b[3]) for kOdd = 1.
 template <int kOdd>
 inline __m512d pick_lanes(__m512d a, __m512d b) {
@@ -174,10 +182,13 @@ inline void store_grain_view(double* __restrict view, std::size_t first, std::si
   const __m512d zero = _mm512_setzero_pd();
   for (; k + 8 <= count; k += 8) {
     const std::size_t g = first + k;
-    const __m512d fields[8] = {_mm512_loadu_pd(x + g),      _mm512_loadu_pd(y + g),
-                               _mm512_loadu_pd(vx + g),     _mm512_loadu_pd(vy + g),
+    const __m512d fields[8] = {_mm512_loadu_pd(x + g),
+                               _mm512_loadu_pd(y + g),
+                               _mm512_loadu_pd(vx + g),
+                               _mm512_loadu_pd(vy + g),
                                omega != nullptr ? _mm512_loadu_pd(omega + g) : zero,
-                               _mm512_loadu_pd(radius + g), zero,
+                               _mm512_loadu_pd(radius + g),
+                               zero,
                                zero};
     __m512d rows[8];
     detail::transpose8(fields, rows);
@@ -238,8 +249,8 @@ inline void pair_lanes(const LeesEdwardsBox& b, const PairConstants<Real>& c,
       load_view(in.view, li, padded, fi);
       load_view(in.view, lj, padded, fj);
     } else {
-      const double* const arrays[6] = {in.x, in.y, in.vx, in.vy,
-                                       Law::kFriction ? in.omega : in.radius, in.radius};
+      const double* const arrays[6] = {
+          in.x, in.y, in.vx, in.vy, Law::kFriction ? in.omega : in.radius, in.radius};
       for (int f = 0; f < 6; ++f) {
         const double* __restrict a = arrays[f];
         double* __restrict ti = fi[f];
@@ -313,8 +324,8 @@ inline void pair_lanes(const LeesEdwardsBox& b, const PairConstants<Real>& c,
     const Real fn = normal_force(kn, Real(eta[k]), overlap, vn) * on;
     Real fx = fn * nx, fy = fn * ny;
     if constexpr (Law::kFriction) {
-      const Real vt = tangential_velocity(dvx, dvy, nx, ny, Real(wi[k]), Real(ri_b[k]),
-                                          Real(wj[k]), Real(rj_b[k]));
+      const Real vt = tangential_velocity(dvx, dvy, nx, ny, Real(wi[k]), Real(ri_b[k]), Real(wj[k]),
+                                          Real(rj_b[k]));
       Real xi = Real(xi_inout[k]);
       Real ft = tangential_force(kt, mu, fn, vt, dt, xi);
       // A pair that is not touching forgets its history: a new contact starts unloaded.

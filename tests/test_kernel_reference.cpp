@@ -31,7 +31,8 @@ struct ReferenceSums {
 };
 
 /// The reference: the textbook formulas, one pair at a time, without the kernel's helpers.
-std::vector<PairResult> reference_forces(const Simulation& sim, bool friction, ReferenceSums& sums) {
+std::vector<PairResult> reference_forces(const Simulation& sim, bool friction,
+                                         ReferenceSums& sums) {
   const Grains& g = sim.grains;
   const NeighborList& l = sim.list;
   const LeesEdwardsBox& box = sim.box;
@@ -61,8 +62,8 @@ std::vector<PairResult> reference_forces(const Simulation& sim, bool friction, R
     res.fy = fn * ny;
     if (friction) {
       // t = (-n_y, n_x); v_t of j's contact point relative to i's.
-      const double vt = -dvx * ny + dvy * nx -
-                        (g.omega_est[i] * g.radius[i] + g.omega_est[j] * g.radius[j]);
+      const double vt =
+          -dvx * ny + dvy * nx - (g.omega_est[i] * g.radius[i] + g.omega_est[j] * g.radius[j]);
       double xi = l.spring[p] + vt * dt;
       double ft = -law.tangential_stiffness * xi;
       const double cap = law.friction * fn;
@@ -87,19 +88,20 @@ std::vector<PairResult> reference_forces(const Simulation& sim, bool friction, R
 /// The engine's kernel over the whole list, split at `splits` (each piece a separate call, as
 /// the threads' chunks are), with or without the grain view.
 template <class Law, class Real>
-std::vector<PairResult> kernel_forces(Simulation& sim, bool use_view, const std::vector<std::size_t>& splits,
-                                      PairSums& sums) {
+std::vector<PairResult> kernel_forces(Simulation& sim, bool use_view,
+                                      const std::vector<std::size_t>& splits, PairSums& sums) {
   Grains& g = sim.grains;
   NeighborList& l = sim.list;
   // The view as the engine's grain pass leaves it.
   std::vector<double, AlignedAllocator<double>> view(GrainView::kStride * g.size());
-  store_grain_view(view.data(), 0, g.size(), g.x.data(), g.y.data(), g.vx_est.data(), g.vy_est.data(),
-                   Law::kFriction ? g.omega_est.data() : nullptr, g.radius.data());
-  PairForceInput in{g.x.data(),      g.y.data(),         g.vx_est.data(), g.vy_est.data(),
-                    g.omega_est.data(), g.radius.data(), l.pair_i.data(), l.pair_j.data(),
-                    l.damping.data()};
+  store_grain_view(view.data(), 0, g.size(), g.x.data(), g.y.data(), g.vx_est.data(),
+                   g.vy_est.data(), Law::kFriction ? g.omega_est.data() : nullptr, g.radius.data());
+  PairForceInput in{g.x.data(),      g.y.data(),         g.vx_est.data(),
+                    g.vy_est.data(), g.omega_est.data(), g.radius.data(),
+                    l.pair_i.data(), l.pair_j.data(),    l.damping.data()};
   if (use_view) in.view = view.data();
-  std::vector<double> fx(l.pairs()), fy(l.pairs()), ft(l.pairs()), spring(l.spring.begin(), l.spring.end());
+  std::vector<double> fx(l.pairs()), fy(l.pairs()), ft(l.pairs()),
+      spring(l.spring.begin(), l.spring.end());
   const PairForceOutput out{fx.data(), fy.data(), Law::kFriction ? ft.data() : nullptr,
                             Law::kFriction ? spring.data() : nullptr};
   sums = {};
@@ -145,7 +147,8 @@ std::int64_t image_pairs(const Simulation& sim) {
 }
 
 /// Largest |kernel - reference| over all pairs and components, and the force scale.
-double worst_difference(const std::vector<PairResult>& a, const std::vector<PairResult>& b, double& scale) {
+double worst_difference(const std::vector<PairResult>& a, const std::vector<PairResult>& b,
+                        double& scale) {
   double worst = 0;
   scale = 0;
   for (std::size_t p = 0; p < a.size(); ++p) {
@@ -288,7 +291,8 @@ TEST(KernelReference, GrainPassMatchesScalarLeapfrog) {
       }
       x -= box.length * std::floor(x / box.length);
       worst_x = std::max({worst_x, std::fabs(sim.grains.x[s] - x), std::fabs(sim.grains.y[s] - y)});
-      worst_v = std::max({worst_v, std::fabs(sim.grains.vx[s] - vx), std::fabs(sim.grains.vy[s] - vy)});
+      worst_v =
+          std::max({worst_v, std::fabs(sim.grains.vx[s] - vx), std::fabs(sim.grains.vy[s] - vy)});
       if (friction) {
         const double w = g0.omega[k] + dt * torque[k] * g0.inv_inertia[k];
         worst_v = std::max(worst_v, std::fabs(sim.grains.omega[s] - w));

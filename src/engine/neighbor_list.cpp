@@ -101,7 +101,7 @@ void NeighborList::sort_along_curve(Grains& grains) {
 void NeighborList::search(const Grains& grains, const LeesEdwardsBox& box) {
   const std::size_t n = grains.size();
   const int threads = omp_get_max_threads();
-  if (thread_pairs_.size() != static_cast<std::size_t>(threads)) thread_pairs_.resize(threads);
+  if (thread_pairs_.size() < static_cast<std::size_t>(threads)) thread_pairs_.resize(threads);
   row_count_.assign(n + 1, 0);
   const double skin = skin_;
   const double* x = grains.x.data();
@@ -109,8 +109,13 @@ void NeighborList::search(const Grains& grains, const LeesEdwardsBox& box) {
   const double* radius = grains.radius.data();
 #pragma omp parallel num_threads(threads)
   {
+    // Split over the team actually granted (fewer threads than asked, e.g. when nested), and
+    // record it: build() concatenates the parts in the same split.
+    const int team = omp_get_num_threads();
+#pragma omp single
+    search_parts_ = team;
     const int t = omp_get_thread_num();
-    const auto [lo, hi] = share(n, t, threads);
+    const auto [lo, hi] = share(n, t, team);
     AlignedVector<std::int32_t>& out = thread_pairs_[t].partner;
     std::size_t count = 0;
     for (std::size_t i = lo; i < hi; ++i) {
@@ -194,10 +199,9 @@ void NeighborList::carry_history(const Grains& grains, const ContactParameters& 
           if (history_other_[h] == id_j) carried_spring = history_spring_[h];
       }
       if (friction) spring[p] = carried_spring;
-      damping[p] = carried_damping >= 0.0
-                       ? carried_damping
-                       : pair_damping(law.damping_ratio, law.normal_stiffness, grains.mass[i],
-                                      grains.mass[j]);
+      damping[p] = carried_damping >= 0.0 ? carried_damping
+                                          : pair_damping(law.damping_ratio, law.normal_stiffness,
+                                                         grains.mass[i], grains.mass[j]);
     }
   }
   damping_ratio_ = law.damping_ratio;
@@ -209,9 +213,10 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
   const std::size_t n = grains.size();
   grid_ = CellGrid::over(box, list_radius());
   if (!grid_.valid()) {
-    throw InputError("cell too small for the neighbour stencil: L = " + std::to_string(box.length) +
-                     " d, H = " + std::to_string(box.height) + " d; both must hold at least 4 and 3 " +
-                     "list radii (largest diameter + skin = " + std::to_string(list_radius()) + " d)");
+    throw InputError(
+        "cell too small for the neighbour stencil: L = " + std::to_string(box.length) +
+        " d, H = " + std::to_string(box.height) + " d; both must hold at least 4 and 3 " +
+        "list radii (largest diameter + skin = " + std::to_string(list_radius()) + " d)");
   }
   // History travels by slot when the list being replaced was built by this object on these very
   // grains (the usual case); otherwise (a checkpoint load, a permutation done elsewhere) by id.
@@ -247,12 +252,11 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
     spring.clear();
     ft.clear();
   }
-  const int threads = static_cast<int>(thread_pairs_.size());
-#pragma omp parallel num_threads(threads)
-  {
-    // Each thread's rows are one run of the list, starting at its first grain's row.
-    const int t = omp_get_thread_num();
-    const auto [lo, hi] = share(n, t, threads);
+  const int parts = search_parts_;
+#pragma omp parallel for schedule(static)
+  for (int t = 0; t < parts; ++t) {
+    // Each part's rows are one run of the list, starting at its first grain's row.
+    const auto [lo, hi] = share(n, t, parts);
     const AlignedVector<std::int32_t>& found = thread_pairs_[t].partner;
     const std::int64_t first = row_start[lo];
     std::copy(found.begin(), found.begin() + (row_start[hi] - first), pair_j.begin() + first);
@@ -277,7 +281,8 @@ void NeighborList::index_columns(std::size_t n) {
   for (std::size_t g = 0; g < n; ++g) col_start[g + 1] += col_start[g];
   col_pairs.resize(pairs());
   row_count_.assign(col_start.begin(), col_start.end() - 1);  // fill cursors
-  for (std::size_t p = 0; p < pairs(); ++p) col_pairs[row_count_[pair_j[p]]++] = static_cast<std::int64_t>(p);
+  for (std::size_t p = 0; p < pairs(); ++p)
+    col_pairs[row_count_[pair_j[p]]++] = static_cast<std::int64_t>(p);
 }
 
 void NeighborList::index_pairs(std::size_t n) {

@@ -51,10 +51,10 @@ class NeighborList {
   std::size_t pairs() const { return pair_i.size(); }
 
   AlignedVector<std::int32_t> pair_i, pair_j;
-  AlignedVector<double> damping;   ///< eta_n per pair
-  AlignedVector<double> spring;    ///< tangential spring xi (frictional only)
-  AlignedVector<double> fx, fy;    ///< force on j from i
-  AlignedVector<double> ft;        ///< tangential force on j along t (frictional only)
+  AlignedVector<double> damping;  ///< eta_n per pair
+  AlignedVector<double> spring;   ///< tangential spring xi (frictional only)
+  AlignedVector<double> fx, fy;   ///< force on j from i
+  AlignedVector<double> ft;       ///< tangential force on j along t (frictional only)
   AlignedVector<std::int64_t> row_start, col_start, col_pairs;
 
   /// Rebuilds the derived indices (rows, columns) from pair_i/pair_j, e.g. after a checkpoint load.
@@ -90,6 +90,7 @@ class NeighborList {
   AlignedVector<double> permute_scratch_;
   AlignedVector<std::int64_t> permute_id_scratch_;
   std::vector<ThreadPairs> thread_pairs_;
+  int search_parts_ = 1;  ///< the split of the last candidate search
   AlignedVector<std::int64_t> row_count_;
   // The list being replaced, kept for the history and damping it carries over. `old_slot_[s]` is
   // the slot grain s held when it was built (the sort permutes slots); `built_ids_` are the ids of

@@ -29,8 +29,9 @@ PairSums pair_pass(const LeesEdwardsBox& box, const ContactParameters& law, doub
   std::vector<PairSums> partial(threads);
 #pragma omp parallel num_threads(threads)
   {
+    // Split over the team granted, which may be smaller than asked (nested regions).
     const int t = omp_get_thread_num();
-    const auto [lo, hi] = chunk(n, t, threads);
+    const auto [lo, hi] = chunk(n, t, omp_get_num_threads());
     partial[t] = compute_pair_forces<Law, Real, kSample>(box, law, dt, in, out, lo, hi);
   }
   PairSums total;
@@ -46,7 +47,7 @@ GrainSums grain_pass(const GrainPassControl& c, const GrainPassInput& in, const 
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
-    const auto [lo, hi] = chunk(n, t, threads);
+    const auto [lo, hi] = chunk(n, t, omp_get_num_threads());
     partial[t] = integrate_grains<kFriction, kSample>(c, in, s, lo, hi);
   }
   GrainSums total;
@@ -56,7 +57,8 @@ GrainSums grain_pass(const GrainPassControl& c, const GrainPassInput& in, const 
     total.kinetic_yy += p.kinetic_yy;
     total.kinetic_energy += p.kinetic_energy;
     total.fluctuation_sq += p.fluctuation_sq;
-    total.max_skin_displacement_sq = std::max(total.max_skin_displacement_sq, p.max_skin_displacement_sq);
+    total.max_skin_displacement_sq =
+        std::max(total.max_skin_displacement_sq, p.max_skin_displacement_sq);
     total.crossings += p.crossings;
   }
   return total;
@@ -71,10 +73,9 @@ PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& pa
   if (refresh) {
     list.grain_view.resize(GrainView::kStride * grain_count);
     const double* omega = params.friction ? grains.omega_est.data() : nullptr;
-    const int threads = omp_get_max_threads();
-#pragma omp parallel num_threads(threads)
+#pragma omp parallel
     {
-      const auto [lo, hi] = chunk(grain_count, omp_get_thread_num(), threads);
+      const auto [lo, hi] = chunk(grain_count, omp_get_thread_num(), omp_get_num_threads());
       store_grain_view(list.grain_view.data(), lo, hi - lo, grains.x.data(), grains.y.data(),
                        grains.vx_est.data(), grains.vy_est.data(), omega, grains.radius.data());
     }
@@ -186,10 +187,17 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
                           list.row_start.data(), list.col_start.data(), list.col_pairs.data(),
                           grains.radius.data(),  grains.mass.data(),    grains.inv_mass.data(),
                           grains.inv_inertia.data()};
-  GrainPassState s{grains.x.data(),         grains.y.data(),      grains.vx.data(),
-                   grains.vy.data(),        grains.omega.data(),  grains.vx_est.data(),
-                   grains.vy_est.data(),    grains.omega_est.data(), grains.skin_ux.data(),
-                   grains.skin_uy.data(),   grains.displacement_y.data()};
+  GrainPassState s{grains.x.data(),
+                   grains.y.data(),
+                   grains.vx.data(),
+                   grains.vy.data(),
+                   grains.omega.data(),
+                   grains.vx_est.data(),
+                   grains.vy_est.data(),
+                   grains.omega_est.data(),
+                   grains.skin_ux.data(),
+                   grains.skin_uy.data(),
+                   grains.displacement_y.data()};
   const std::size_t n = grains.size();
   // The grain pass writes the view the next pair pass reads, unless the list is rebuilt between.
   list.grain_view.resize(GrainView::kStride * n);
