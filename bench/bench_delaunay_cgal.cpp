@@ -1,6 +1,9 @@
 // Delaunay of one periodic Lees–Edwards frame of 14,560 grains: ours against CGAL's
 // Delaunay_triangulation_2 (Epick) inserting the same real + ghost points as one range (CGAL
-// sorts them spatially). Run on one core, e.g.
+// sorts them spatially). Our timings include everything a frame costs (ghost images, spatial sort,
+// soundness check, extraction); CGAL's only the insertion. A reused object of ours takes its ghost
+// margin from the frame before, so its point sets are smaller than a new object's: CGAL's reused
+// runs insert those same smaller sets. Run on one core, e.g.
 //   taskset -c 0 bench_delaunay_cgal --benchmark_repetitions=5 --benchmark_report_aggregates_only
 //
 // The frame is a jittered triangular lattice (130 x 112 sites, spacing 1, each site shaken by up to
@@ -10,6 +13,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -53,23 +57,43 @@ const Frame& frame(int k) {
   return frames[k];
 }
 
-// The real + ghost points our triangulation used for frame k, as CGAL points.
+std::vector<Kernel::Point_2> as_cgal(const shearcell::PeriodicDelaunay& dt) {
+  std::vector<Kernel::Point_2> out;
+  for (const shearcell::Point2 p : dt.extended_points()) out.emplace_back(p.x, p.y);
+  return out;
+}
+
+// The real + ghost points a new object triangulates for frame k (its first margin), as CGAL
+// points.
 const std::vector<Kernel::Point_2>& extended_points(int k) {
   static const std::vector<Kernel::Point_2> points[2] = {
       [] {
         shearcell::PeriodicDelaunay dt;
         dt.triangulate(frame(0).x, frame(0).y, frame(0).box);
-        std::vector<Kernel::Point_2> out;
-        for (const shearcell::Point2 p : dt.extended_points()) out.emplace_back(p.x, p.y);
-        return out;
+        return as_cgal(dt);
       }(),
       [] {
         shearcell::PeriodicDelaunay dt;
         dt.triangulate(frame(1).x, frame(1).y, frame(1).box);
-        std::vector<Kernel::Point_2> out;
-        for (const shearcell::Point2 p : dt.extended_points()) out.emplace_back(p.x, p.y);
-        return out;
+        return as_cgal(dt);
       }()};
+  return points[k];
+}
+
+// The points a reused object triangulates for frame k once frames alternate: the margin then comes
+// from the previous frame and is thinner, so CGAL's reused runs get the same, smaller, sets.
+const std::vector<Kernel::Point_2>& reused_extended_points(int k) {
+  static const std::array<std::vector<Kernel::Point_2>, 2> points = [] {
+    shearcell::PeriodicDelaunay dt;
+    std::array<std::vector<Kernel::Point_2>, 2> out;
+    for (int round = 0; round < 3; ++round) {
+      for (int f = 0; f < 2; ++f) {
+        dt.triangulate(frame(f).x, frame(f).y, frame(f).box);
+        out[f] = as_cgal(dt);
+      }
+    }
+    return out;
+  }();
   return points[k];
 }
 
@@ -95,6 +119,7 @@ void BM_PeriodicDelaunay_ReusedFrame(benchmark::State& state) {
     k ^= 1;
     benchmark::DoNotOptimize(dt.triangulate(f.x, f.y, f.box).size());
   }
+  state.counters["points"] = static_cast<double>(dt.extended_points().size());
 }
 
 // CGAL on the same real + ghost point set (ghost generation not timed), range insert.
@@ -108,16 +133,17 @@ void BM_Cgal_FirstFrame(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(points.size());
 }
 
-// CGAL reusing one object: clear() and insert the next frame.
+// CGAL reusing one object: clear() and insert the next frame, the same points as ours above.
 void BM_Cgal_ReusedFrame(benchmark::State& state) {
   CgalDelaunay dt;
   int k = 0;
   for (auto _ : state) {
     dt.clear();
-    dt.insert(extended_points(k).begin(), extended_points(k).end());
+    dt.insert(reused_extended_points(k).begin(), reused_extended_points(k).end());
     k ^= 1;
     benchmark::DoNotOptimize(dt.number_of_faces());
   }
+  state.counters["points"] = static_cast<double>(reused_extended_points(1).size());
 }
 
 // Our planar triangulation of the same real + ghost set: the core alone, without the periodic

@@ -190,6 +190,31 @@ TEST(Delaunay2D, CocircularLatticePointsAndCentre) {
   ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, p));
 }
 
+TEST(Delaunay2D, ThousandsOfCocircularPointsAroundTheirCentre) {
+  // The 2916 integer points on x^2 + y^2 = r^2, r = 5 13 17 29 37 41, and the centre: every
+  // triangle of the circle's points has the centre strictly inside its circumcircle, so the
+  // centre's cavity holds every triangle made before it (well over a thousand: the search's
+  // scratch arrays must grow, twice), and every other insertion is an exact four-point tie.
+  const long r = 5L * 13 * 17 * 29 * 37 * 41;
+  Points p;
+  long y = r;
+  for (long x = 0; x <= r; ++x) {
+    while (x * x + y * y > r * r) --y;
+    if (x * x + y * y != r * r) continue;
+    // One quadrant, mirrored into the other three without counting the axes twice.
+    p.add(x, y);
+    if (x != 0) p.add(-x, y);
+    if (y != 0) p.add(x, -y);
+    if (x != 0 && y != 0) p.add(-x, -y);
+  }
+  ASSERT_EQ(p.size(), 2916u);
+  p.add(0, 0);
+  Delaunay2D dt;
+  dt.triangulate(p.x, p.y);
+  ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, p));
+  EXPECT_EQ(dt.triangles().size(), p.size() - 1);  // a fan of the polygon around the centre
+}
+
 TEST(Delaunay2D, CollinearRowsAndDuplicates) {
   Points p;
   for (int row = 0; row < 5; ++row) {

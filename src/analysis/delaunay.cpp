@@ -15,8 +15,8 @@ using delaunay_detail::reserve_with_headroom;
 namespace {
 
 // After a frame has filled a vector by push_back, leave it room for a slightly larger next frame.
-template <class T>
-void keep_headroom(std::vector<T>& v) {
+template <class Vector>
+void keep_headroom(Vector& v) {
   if (v.capacity() < v.size() + v.size() / 8 + 16) v.reserve(v.size() + v.size() / 4 + 16);
 }
 
@@ -169,7 +169,7 @@ const PeriodicTriangulation& PeriodicDelaunay::triangulate(std::span<const doubl
           "PeriodicDelaunay: grains " + std::to_string(PeriodicKey::grain(a)) + " and " +
           std::to_string(PeriodicKey::grain(b)) + " coincide (as periodic images)");
     }
-    const double extent = sound_extent(box);
+    const double extent = classify(box);
     // Slack for the rounding of circumcentres and of ghost coordinates.
     const double tolerance = 1e-9 * (length + height + extent) + 4.0 * coordinate_error_;
     if (extent + tolerance < margin) {
@@ -195,11 +195,17 @@ const PeriodicTriangulation& PeriodicDelaunay::triangulate(std::span<const doubl
 void PeriodicDelaunay::build_extended_set(const LeesEdwardsBox& box, double margin) {
   const double length = box.length, height = box.height, offset = box.offset;
   const auto grain_count = static_cast<std::int32_t>(grains_.size());
-  extended_points_.clear();
-  extended_keys_.clear();
+  // Room for the ghosts too, from their expected number (the grains' density times the area of
+  // the ghost layer, with a quarter spare), so a first frame does not grow these vectors by copies.
+  const double layer = (length + 2.0 * margin) * (height + 2.0 * margin) / (length * height) - 1.0;
+  const double ghosts = std::min(1.25 * layer * grain_count, 64.0 * grain_count) + 64.0;
+  reserve_with_headroom(extended_points_, grain_count + static_cast<std::size_t>(ghosts));
+  reserve_with_headroom(extended_keys_, grain_count + static_cast<std::size_t>(ghosts));
+  extended_points_.resize(grain_count);
+  extended_keys_.resize(grain_count);
   for (std::int32_t g = 0; g < grain_count; ++g) {
-    extended_points_.push_back(grains_[g]);
-    extended_keys_.push_back(PeriodicKey::make(g, 0, 0));
+    extended_points_[g] = grains_[g];
+    extended_keys_[g] = PeriodicKey::make(g, 0, 0);
   }
   // Every image grain + i (L, 0) + j (offset, H) whose rounded position falls in
   // [-m, L + m) x [-m, H + m); the loops run one beyond the range and the test decides.
@@ -248,34 +254,58 @@ void PeriodicDelaunay::build_extended_set(const LeesEdwardsBox& box, double marg
   }
 }
 
-double PeriodicDelaunay::sound_extent(const LeesEdwardsBox& box) {
-  // How far beyond the cell the circumdisks of the triangles with a real vertex reach. Such a
-  // triangle whose disk stays inside the ghost region is empty of every periodic image, hence a
-  // Delaunay triangle of the infinite periodic set; if all of them are, the star of every real
-  // grain is its true periodic star.
+double PeriodicDelaunay::classify(const LeesEdwardsBox& box) {
+  // One pass over the triangles that both proves the frame sound and picks the triangles to keep.
+  //
+  // Soundness: how far beyond the cell the circumdisks of the triangles with a real vertex reach.
+  // Such a triangle whose disk stays inside the ghost region is empty of every periodic image,
+  // hence a Delaunay triangle of the infinite periodic set; if all of them are, the star of every
+  // real grain is its true periodic star.
+  //
+  // Kept: the triangles whose lowest (grain, j, i) vertex is real, one per periodic triangle when
+  // the frame is sound (extract() checks their number). An unsound frame is redone, so what this
+  // pass recorded for it is discarded.
   const double length = box.length, height = box.height;
-  const std::size_t grain_count = grains_.size();
-  reserve_with_headroom(triangle_of_grain_, grain_count);
-  triangle_of_grain_.resize(grain_count);
-  double extent = 0.0;
   const auto triangle_count = static_cast<std::int32_t>(core_.triangle_count());
+  reserve_with_headroom(kept_index_, static_cast<std::size_t>(triangle_count));
+  kept_index_.resize(triangle_count);
+  reserve_with_headroom(kept_, static_cast<std::size_t>(triangle_count));
+  kept_.resize(triangle_count);
+  // Per vertex, the last triangle seen with it, for find_around_grain(): stored for every vertex,
+  // real or not, because three plain stores cost less than choosing.
+  reserve_with_headroom(triangle_of_vertex_, core_.points.size());
+  triangle_of_vertex_.resize(core_.points.size());
+  const std::int64_t* const keys = core_.keys.data();
+  std::int32_t* const triangle_of_vertex = triangle_of_vertex_.data();
+  std::int32_t* const kept_index = kept_index_.data();
+  std::int32_t* const kept = kept_.data();
+  std::int32_t kept_count = 0;
+  double extent = 0.0;
   for (std::int32_t t = 0; t < triangle_count; ++t) {
-    bool has_real = false;
-    bool infinite = false;
-    for (int k = 0; k < 3; ++k) {
-      const std::int32_t v = core_.vertex(t, k);
-      if (v == kInfinite) {
-        infinite = true;
-      } else if (order_[v] < static_cast<std::int32_t>(grain_count)) {  // a real grain
-        has_real = true;
-        triangle_of_grain_[order_[v]] = t;
+    const std::int32_t v0 = core_.vertex(t, 0), v1 = core_.vertex(t, 1), v2 = core_.vertex(t, 2);
+    if ((v0 | v1 | v2) < 0) {
+      // Through infinity: never kept; with a real vertex the ghost layer is too thin to close
+      // that grain's star.
+      kept_index[t] = -1;
+      for (const std::int32_t v : {v0, v1, v2}) {
+        if (v != kInfinite && PeriodicKey::is_real(keys[v])) {
+          return std::numeric_limits<double>::infinity();
+        }
       }
+      continue;
     }
-    if (!has_real) continue;
-    if (infinite) return std::numeric_limits<double>::infinity();
-    const Point2 a = core_.points[core_.vertex(t, 0)];
-    const Point2 b = core_.points[core_.vertex(t, 1)];
-    const Point2 c = core_.points[core_.vertex(t, 2)];
+    triangle_of_vertex[v0] = t;
+    triangle_of_vertex[v1] = t;
+    triangle_of_vertex[v2] = t;
+    const std::int64_t k0 = keys[v0], k1 = keys[v1], k2 = keys[v2];
+    const bool keep = PeriodicKey::is_real(std::min({k0, k1, k2}));
+    kept_index[t] = keep ? kept_count : -1;
+    kept[kept_count] = t;
+    kept_count += keep;
+    if (!(PeriodicKey::is_real(k0) || PeriodicKey::is_real(k1) || PeriodicKey::is_real(k2))) {
+      continue;
+    }
+    const Point2 a = core_.corner(t, 0), b = core_.corner(t, 1), c = core_.corner(t, 2);
     const double bx = b.x - a.x, by = b.y - a.y, cx = c.x - a.x, cy = c.y - a.y;
     const double twice_area = 2.0 * (bx * cy - by * cx);
     if (!(twice_area > 0.0)) return std::numeric_limits<double>::infinity();
@@ -292,6 +322,7 @@ double PeriodicDelaunay::sound_extent(const LeesEdwardsBox& box) {
     if (room > 0.0 && room * room > radius2 * (1.0 + 1e-12)) continue;
     extent = std::max(extent, std::sqrt(radius2) - room);
   }
+  kept_.resize(kept_count);
   return extent;
 }
 
@@ -299,7 +330,7 @@ template <class Matches>
 std::int32_t PeriodicDelaunay::find_around_grain(std::int32_t grain, const Matches& matches) const {
   // Turn around the real point of `grain`; its star is complete (the soundness check covers it).
   const std::int32_t centre = vertex_of_grain_[grain];
-  const std::int32_t first = triangle_of_grain_[grain];
+  const std::int32_t first = triangle_of_vertex_[centre];
   std::int32_t t = first;
   do {
     if (matches(t)) return t;
@@ -313,7 +344,7 @@ std::int32_t PeriodicDelaunay::find_around_grain(std::int32_t grain, const Match
 std::int32_t PeriodicDelaunay::resolve_neighbor(std::int32_t t, int k) const {
   // The triangle across edge k of kept triangle t is some translate of a kept triangle; find that
   // translate's kept copy through the star of a real grain, where DT(ghost set) is sound.
-  const std::vector<std::int64_t>& keys = core_.keys;
+  const auto& keys = core_.keys;
   const auto key_of = [&](std::int32_t c, int m) {
     const std::int32_t v = core_.vertex(c, m);
     return v == kInfinite ? std::int64_t{-1} : keys[v];
@@ -355,21 +386,9 @@ std::int32_t PeriodicDelaunay::resolve_neighbor(std::int32_t t, int k) const {
 }
 
 void PeriodicDelaunay::extract() {
-  const std::vector<std::int64_t>& keys = core_.keys;
-  const auto triangle_count = static_cast<std::int32_t>(core_.triangle_count());
-  reserve_with_headroom(kept_index_, static_cast<std::size_t>(triangle_count));
-  kept_index_.assign(triangle_count, -1);
-  kept_.clear();
+  const std::int64_t* const keys = core_.keys.data();
+  const std::int32_t* const kept_index = kept_index_.data();
   const std::size_t grain_count = grains_.size();
-  reserve_with_headroom(kept_, 2 * grain_count);
-  for (std::int32_t t = 0; t < triangle_count; ++t) {
-    if (core_.is_infinite(t)) continue;
-    const std::int64_t lowest =
-        std::min({keys[core_.vertex(t, 0)], keys[core_.vertex(t, 1)], keys[core_.vertex(t, 2)]});
-    if (!PeriodicKey::is_real(lowest)) continue;
-    kept_index_[t] = static_cast<std::int32_t>(kept_.size());
-    kept_.push_back(t);
-  }
   // Euler on the torus: V - E + F = 0 with 3F = 2E. Sound stars make every periodic triangle
   // appear with its lowest vertex real, so anything else is a bug.
   if (kept_.size() != 2 * grain_count) {
@@ -382,16 +401,33 @@ void PeriodicDelaunay::extract() {
   result_.triangles.resize(kept_.size());
   result_.neighbors.resize(kept_.size());
   extended_triangles_.resize(kept_.size());
+  // Two passes: the plain lookups first, with the edges whose neighbour is not kept noted without
+  // a branch; then those few (edges leaving the cell) resolved through a grain's star.
+  const std::int32_t* const order = order_.data();
+  const std::int32_t* const kept = kept_.data();
+  std::array<std::int32_t, 3>* const triangles = result_.triangles.data();
+  std::array<std::int32_t, 3>* const extended = extended_triangles_.data();
+  std::array<std::int32_t, 3>* const neighbors = result_.neighbors.data();
+  reserve_with_headroom(unresolved_, 3 * kept_.size());
+  unresolved_.resize(3 * kept_.size());
+  std::int32_t* const unresolved = unresolved_.data();
+  std::size_t unresolved_count = 0;
   for (std::size_t q = 0; q < kept_.size(); ++q) {
-    const std::int32_t t = kept_[q];
+    const std::int32_t t = kept[q];
     for (int k = 0; k < 3; ++k) {
       const std::int32_t v = core_.vertex(t, k);
-      result_.triangles[q][k] = PeriodicKey::grain(keys[v]);
-      extended_triangles_[q][k] = order_[v];
-      std::int32_t neighbor = kept_index_[core_.neighbor(t, k)];
-      if (neighbor < 0) neighbor = resolve_neighbor(t, k);
-      result_.neighbors[q][k] = neighbor;
+      triangles[q][k] = PeriodicKey::grain(keys[v]);
+      extended[q][k] = order[v];
+      const std::int32_t neighbor = kept_index[core_.neighbor(t, k)];
+      neighbors[q][k] = neighbor;
+      unresolved[unresolved_count] = static_cast<std::int32_t>(3 * q + k);
+      unresolved_count += neighbor < 0;
     }
+  }
+  for (std::size_t u = 0; u < unresolved_count; ++u) {
+    const std::size_t q = unresolved[u] / 3;
+    const int k = unresolved[u] % 3;
+    neighbors[q][k] = resolve_neighbor(kept[q], k);
   }
   reserve_with_headroom(extended_images_, extended_keys_.size());
   extended_images_.resize(extended_keys_.size());

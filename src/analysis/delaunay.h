@@ -33,11 +33,14 @@ class Delaunay2D {
   const std::vector<std::array<std::int32_t, 2>>& duplicates() const { return duplicates_; }
 
  private:
+  template <class T>
+  using Buffer = delaunay_detail::Buffer<T>;
+
   delaunay_detail::HilbertGridSort sorter_;
   delaunay_detail::TriangulationCore core_;
-  std::vector<Point2> input_;
-  std::vector<std::int32_t> order_;          // insertion position -> input index
-  std::vector<std::int32_t> compact_index_;  // core triangle -> index in triangles_, or -1
+  Buffer<Point2> input_;
+  Buffer<std::int32_t> order_;          // insertion position -> input index
+  Buffer<std::int32_t> compact_index_;  // core triangle -> index in triangles_, or -1
   std::vector<std::array<std::int32_t, 3>> triangles_, neighbors_;
   std::vector<std::array<std::int32_t, 2>> duplicates_;
 };
@@ -82,24 +85,28 @@ class PeriodicDelaunay {
 
  private:
   void build_extended_set(const LeesEdwardsBox& box, double margin);
-  double sound_extent(const LeesEdwardsBox& box);
+  double classify(const LeesEdwardsBox& box);
   void extract();
   std::int32_t resolve_neighbor(std::int32_t t, int k) const;
   template <class Matches>
   std::int32_t find_around_grain(std::int32_t grain, const Matches& matches) const;
 
+  template <class T>
+  using Buffer = delaunay_detail::Buffer<T>;
+
   delaunay_detail::HilbertGridSort sorter_;
   delaunay_detail::TriangulationCore core_;
-  std::vector<Point2> grains_;
-  std::vector<Point2> extended_points_;
-  std::vector<std::int64_t> extended_keys_;
-  std::vector<PeriodicImage> extended_images_;
-  std::vector<std::int32_t> order_;              // insertion position -> extended index
-  std::vector<std::int32_t> vertex_of_grain_;    // grain -> insertion position of its real point
-  std::vector<std::int32_t> triangle_of_grain_;  // grain -> a triangle around its real point
-  std::vector<std::int32_t> kept_index_;         // core triangle -> index in the result, or -1
-  std::vector<std::int32_t> kept_;               // result index -> core triangle
-  std::vector<std::array<std::int32_t, 3>> extended_triangles_;
+  Buffer<Point2> grains_;
+  Buffer<Point2> extended_points_;
+  Buffer<std::int64_t> extended_keys_;
+  Buffer<PeriodicImage> extended_images_;
+  Buffer<std::int32_t> order_;               // insertion position -> extended index
+  Buffer<std::int32_t> vertex_of_grain_;     // grain -> insertion position of its real point
+  Buffer<std::int32_t> triangle_of_vertex_;  // insertion position -> a finite triangle around it
+  Buffer<std::int32_t> kept_index_;          // core triangle -> index in the result, or -1
+  Buffer<std::int32_t> kept_;                // result index -> core triangle
+  Buffer<std::int32_t> unresolved_;          // 3 q + k: edges whose neighbour is not kept
+  Buffer<std::array<std::int32_t, 3>> extended_triangles_;
   PeriodicTriangulation result_;
   double coordinate_error_ = 0.0;
   double next_margin_ = 0.0;

@@ -5,6 +5,7 @@
 #include <cassert>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace shearcell::delaunay_detail {
 namespace {
@@ -25,6 +26,8 @@ constexpr std::int32_t handle(std::int32_t triangle, int slot) {
 // The coordinates stored for the infinite vertex: every filter on them fails.
 constexpr Point2 kNowhere{std::numeric_limits<double>::quiet_NaN(),
                           std::numeric_limits<double>::quiet_NaN()};
+
+constexpr std::size_t kInitialScratch = 1024;
 
 }  // namespace
 
@@ -74,22 +77,21 @@ void TriangulationCore::triangulate(const Geometry& geometry) {
   duplicates.clear();
   duplicate_of.clear();
   triangle_count_ = 0;
-  random_state_ = 0x9e3779b9u;  // the same walk every frame: results are reproducible
   // n points make 2n - 2 triangles including the infinite ones; cavity slots are reused.
   const std::size_t max_triangles = 2 * n + 2;
   reserve_with_headroom(triangles_, max_triangles);
   reserve_with_headroom(vertices_, max_triangles);
-  if (triangles_.size() < max_triangles) triangles_.resize(max_triangles, Triangle{});
-  if (vertices_.size() < max_triangles) vertices_.resize(max_triangles, TriangleVertices{});
-  reserve_with_headroom(edge_starting_at_, n + 1);
-  edge_starting_at_.resize(n + 1);
+  if (triangles_.size() < max_triangles) triangles_.resize(max_triangles);
+  if (vertices_.size() < max_triangles) vertices_.resize(max_triangles);
   const std::size_t hint_cells = cells.size() == n ? cell_count : 0;
   reserve_with_headroom(cell_triangle_, hint_cells);
   cell_triangle_.assign(hint_cells, -1);
   // Cavities hold a handful of triangles; the scratch arrays start large enough for the rare big
-  // one and double when full.
-  if (cavity_.size() < 1024) cavity_.resize(1024);
-  if (boundary_.size() < 1024) boundary_.resize(1024);
+  // one and double when one could outgrow them.
+  if (slots_.size() < kInitialScratch) {
+    slots_.resize(kInitialScratch);
+    pending_.resize(kInitialScratch);
+  }
   if (!start(geometry)) return;
   const std::int32_t first = vertices_[0].index[0], second = vertices_[0].index[1];
   const std::int32_t third = vertices_[0].index[2];
@@ -127,7 +129,6 @@ bool TriangulationCore::start(const Geometry& geometry) {
       triangles_[t].corner[k] = v[t][k] == kInfinite ? kNowhere : points[v[t][k]];
       triangles_[t].across[k] = across[t][k];
     }
-    triangles_[t].mark = 0;
   }
   triangle_count_ = 4;
   last_triangle_ = 0;
@@ -136,68 +137,79 @@ bool TriangulationCore::start(const Geometry& geometry) {
 
 template <class Geometry>
 std::int32_t TriangulationCore::locate(const Geometry& geometry, std::int32_t p,
-                                       std::int32_t& duplicate) {
-  // Visibility walk from the last new triangle: cross any edge that has p strictly beyond it. The
-  // order of the two candidate edges is random, which makes the walk terminate on any
-  // triangulation.
+                                       std::int32_t& duplicate) const {
+  // Visibility walk from the last new triangle: cross an edge that has p strictly beyond it, until
+  // none has. On a Delaunay triangulation every such walk ends, whatever edge it picks (Devillers,
+  // Pion, Teillaud, "Walking in a triangulation", 2002): crossing edge e from t to t' towards p
+  // cannot raise the power of p with respect to the circumcircle (the circles of t and t' meet on
+  // e, and p is on the side of t'), so a cycle would keep it constant, i.e. run through triangles
+  // of one empty circle, which tile part of a convex polygon with a tree as dual graph, and walking
+  // around in a tree crosses some edge both ways, which would put p strictly on both sides of it.
+  // So no random choice is needed: the walk takes the edge p is farthest beyond (the most negative
+  // orientation, a straight line's choice), and finds it with selects rather than branches.
   const Triangle* const triangles = triangles_.data();
   const Point2 q = points[p];
+  const double bound = geometry.bounds.orient;
   std::int32_t t = last_triangle_;
   if (!cell_triangle_.empty()) {
-    // Start from the last triangle made in p's cell if it is nearer than the last one made at all
-    // (BRIO rounds revisit cells that earlier rounds already refined). Slots get reused, so the
-    // hint may now be any triangle, possibly infinite: then it is not used.
+    // The next point is usually a triangle or two from the last new triangle. When it is farther
+    // than a few of that triangle's edges (a jump along the curve, or a BRIO round starting over),
+    // start instead from the last triangle made in p's cell if that is nearer (rounds revisit cells
+    // that earlier rounds refined). Asked only then, since the hint is seldom in cache. Slots get
+    // reused, so the hint may now be any triangle, possibly infinite: then it is not used.
+    const Triangle& last = triangles[t];
+    const Point2 l = last.corner[0], m = last.corner[1];
+    const double last_distance = (l.x - q.x) * (l.x - q.x) + (l.y - q.y) * (l.y - q.y);
+    const double edge = (m.x - l.x) * (m.x - l.x) + (m.y - l.y) * (m.y - l.y);
     const std::int32_t hint = cell_triangle_[cells[p]];
-    if (hint >= 0) {
-      const Point2 h = triangles[hint].corner[0], l = triangles[t].corner[0];
-      const double hint_distance = (h.x - q.x) * (h.x - q.x) + (h.y - q.y) * (h.y - q.y);
-      const double last_distance = (l.x - q.x) * (l.x - q.x) + (l.y - q.y) * (l.y - q.y);
+    if (last_distance > 16.0 * edge && hint >= 0) {
       const Triangle& candidate = triangles[hint];
-      const bool finite = !std::isnan(candidate.corner[0].x) &&
-                          !std::isnan(candidate.corner[1].x) && !std::isnan(candidate.corner[2].x);
-      if (finite && hint_distance < last_distance) t = hint;
+      const Point2 h = candidate.corner[0];
+      const double hint_distance = (h.x - q.x) * (h.x - q.x) + (h.y - q.y) * (h.y - q.y);
+      if (!is_nowhere(candidate) && hint_distance < last_distance) t = hint;
     }
   }
-  // Is p strictly beyond edge k of triangle t (the edge opposite vertex k)?
-  const auto beyond = [&](std::int32_t t, int k) {
+  for (;;) {
+    // Each edge's orientation towards p, positive on the triangle's side. The static filter
+    // certifies a sign beyond the bound; the edge just crossed has p exactly on the inner side, so
+    // it never computes below -bound and is never picked again.
     const Triangle& tri = triangles[t];
-    const double d =
-        predicates::orient2d_determinant(tri.corner[kNext[k]], tri.corner[kNext[k + 1]], q);
-    if (d < -geometry.bounds.orient) return true;
-    if (d > geometry.bounds.orient) return false;
-    return geometry.orient_slow(vertices_[t].index[kNext[k]], vertices_[t].index[kNext[k + 1]], p) <
-           0;
-  };
-  // First triangle: any of its three edges; afterwards only the two other than the one just
-  // crossed (p is known to lie on its inner side), in random order.
-  int entry = -1;
+    const double d0 = predicates::orient2d_determinant(tri.corner[1], tri.corner[2], q);
+    const double d1 = predicates::orient2d_determinant(tri.corner[2], tri.corner[0], q);
+    const double d2 = predicates::orient2d_determinant(tri.corner[0], tri.corner[1], q);
+    int k = d1 < d0 ? 1 : 0;
+    double d = std::min(d0, d1);
+    k = d2 < d ? 2 : k;
+    d = std::min(d, d2);
+    if (!(d < -bound)) {
+      if (d > bound) return t;  // p strictly inside
+      k = exit_edge(geometry, t, p);
+      if (k < 0) {
+        // p in the closed triangle: at one of its corners it is a duplicate.
+        for (int m = 0; m < 3; ++m) {
+          const Point2 corner = tri.corner[m];
+          if (corner.x == q.x && corner.y == q.y) {
+            duplicate = vertices_[t].index[m];
+            return -1;
+          }
+        }
+        return t;
+      }
+    }
+    t = tri.across[k] >> 2;
+    if (is_nowhere(triangles[t])) return t;  // p is outside the hull, beyond this hull edge
+  }
+}
+
+template <class Geometry>
+int TriangulationCore::exit_edge(const Geometry& geometry, std::int32_t t, std::int32_t p) const {
+  // The filter left some edge undecided: an edge with p strictly beyond it, exactly, or -1.
   for (int k = 0; k < 3; ++k) {
-    if (beyond(t, k)) {
-      entry = k;
-      break;
+    if (geometry.orient(vertices_[t].index[kNext[k]], vertices_[t].index[kNext[k + 1]], p) < 0) {
+      return k;
     }
   }
-  while (entry >= 0) {
-    const std::int32_t handle_across = triangles[t].across[entry];
-    t = handle_across >> 2;
-    const Triangle& entered = triangles[t];
-    if (std::isnan(entered.corner[0].x) || std::isnan(entered.corner[1].x) ||
-        std::isnan(entered.corner[2].x)) {
-      return t;  // p is outside the hull, beyond this hull edge
-    }
-    const int slot = handle_across & 3;  // the crossed edge, seen from t
-    const bool swap = next_random() & 1u;
-    const int first = kNext[slot + (swap ? 1 : 0)], second = kNext[slot + (swap ? 0 : 1)];
-    entry = beyond(t, first) ? first : (beyond(t, second) ? second : -1);
-  }
-  for (int k = 0; k < 3; ++k) {
-    const Point2 corner = triangles[t].corner[k];
-    if (corner.x == q.x && corner.y == q.y) {
-      duplicate = vertices_[t].index[k];
-      return -1;
-    }
-  }
-  return t;
+  return -1;
 }
 
 template <class Geometry>
@@ -246,20 +258,25 @@ bool TriangulationCore::undecided_conflict(const Geometry& geometry, std::int32_
 }
 
 template <class Geometry>
-inline bool TriangulationCore::in_conflict(const Geometry& geometry, const Triangle* triangles,
-                                           std::int32_t t, Point2 q, std::int32_t p) const {
+inline bool TriangulationCore::in_conflict(const Geometry& geometry, double bound,
+                                           const Triangle& tri, std::int32_t t, Point2 q,
+                                           std::int32_t p) const {
   // The static filter on the carried coordinates decides almost always; NaN corners (infinite
   // triangles) and near-cocircular cases fall through to the exact path.
-  const Triangle& tri = triangles[t];
   const double s = predicates::incircle_determinant(tri.corner[0], tri.corner[1], tri.corner[2], q);
-  if (s > geometry.bounds.incircle) return true;
-  if (s < -geometry.bounds.incircle) return false;
-  return undecided_conflict(geometry, t, p);
+  if (s > bound) return true;
+  if (s < -bound) return false;
+  [[unlikely]] return undecided_conflict(geometry, t, p);
 }
 
-template <class T>
-void TriangulationCore::grow_scratch(std::vector<T>& scratch) {
-  scratch.resize(2 * scratch.size());
+void TriangulationCore::grow_scratch() {
+  // A cavity is a set of distinct triangles, so one as large as the triangulation means the
+  // search has gone round in circles, which exact predicates rule out.
+  if (slots_.size() > 2 * triangle_count_ + 16) {
+    throw std::logic_error("Delaunay: a cavity grew beyond the triangulation");
+  }
+  slots_.resize(2 * slots_.size());
+  pending_.resize(2 * pending_.size());
 }
 
 template <class Geometry>
@@ -271,93 +288,134 @@ void TriangulationCore::insert(const Geometry& geometry, std::int32_t p) {
     duplicate_of.push_back(duplicate);
     return;
   }
-  // Two marks per insertion: in the cavity, or tested and kept.
-  stamp_ += 2;
-  if (stamp_ < 2) {  // wrapped after 2^31 insertions: forget every old mark
-    for (Triangle& t : triangles_) t.mark = 0;
-    stamp_ = 2;
-  }
-  const std::uint32_t in_cavity = stamp_, kept = stamp_ + 1;
-  // Raw pointers: nothing below reallocates these arrays, and the compiler cannot know that.
+  // Raw pointers: nothing below reallocates these arrays but grow_scratch(), after which they are
+  // fetched again; the compiler cannot know that.
   Triangle* const triangles = triangles_.data();
   TriangleVertices* const vertices = vertices_.data();
-  std::int32_t* const starting_at = edge_starting_at_.data();
   const Point2 q = points[p];
+  std::int32_t* slots = slots_.data();
+  std::int32_t* pending = pending_.data();
 
-  // The cavity: the triangles whose circumdisk contains p, grown breadth-first from the one that
-  // contains it. Each edge to a kept triangle is a boundary edge, recorded with the handle through
-  // which the kept triangle must point at the new triangle. The scratch arrays are used up to
-  // their size and grown (rarely) when full.
-  std::int32_t* cavity = cavity_.data();
-  BoundaryEdge* boundary = boundary_.data();
-  std::size_t cavity_count = 0, boundary_count = 0;
-  triangles[located].mark = in_cavity;
-  cavity[cavity_count++] = located;
-  for (std::size_t i = 0; i < cavity_count; ++i) {
-    const std::int32_t c = cavity[i];
-    const Triangle& t = triangles[c];
-    for (int k = 0; k < 3; ++k) {
-      const std::int32_t outside = t.across[k];
-      Triangle& across = triangles[outside >> 2];
-      if (across.mark == in_cavity) continue;
-      if (across.mark != kept && in_conflict(geometry, triangles, outside >> 2, q, p)) {
-        across.mark = in_cavity;
-        if (cavity_count == cavity_.size()) {
-          grow_scratch(cavity_);
-          cavity = cavity_.data();
-        }
-        cavity[cavity_count++] = outside >> 2;
-        continue;
-      }
-      across.mark = kept;
-      if (boundary_count == boundary_.size()) {
-        grow_scratch(boundary_);
-        boundary = boundary_.data();
-      }
-      boundary[boundary_count++] = {t.corner[kNext[k]], t.corner[kNext[k + 1]],
-                                    vertices[c].index[kNext[k]], vertices[c].index[kNext[k + 1]],
-                                    outside};
-    }
-  }
+  // The cavity: the triangles whose circumdisk contains p, grown depth-first from the one that
+  // contains p, each triangle's edges taken counter-clockwise from the one it was entered by. The
+  // cavity is a disk with no vertex inside (every vertex stays in the new triangulation), so its
+  // triangles form a tree across their shared edges: no triangle is reached twice and none needs
+  // marking, and the edges to kept triangles come out in counter-clockwise order around the
+  // boundary. (A kept triangle with two edges on the boundary is tested twice, with the same
+  // exact answer.) The stack holds handles of edges as seen from beyond, read from a cavity
+  // triangle when it joins; after that nothing reads the cavity triangle again, so its slot is
+  // free at once.
+  //
+  // So the fan of new triangles (a, b, p), one per boundary edge a -> b, is built as the boundary
+  // comes out: triangle i takes slot i of a list that starts with two new slots and goes on with
+  // the cavity's triangles in the order they joined. Edge i is known when it is found except for
+  // its end b, which is the start of edge i + 1: triangle i is finished then (corner and vertex 1,
+  // and its neighbor across (b, p), slot 1 of triangle i + 1), and the last with the first. The
+  // list is always long enough: an edge joining the cavity leaves one more edge pending, an edge
+  // to a kept triangle one fewer, and the search starts with one triangle and three pending
+  // edges, so after f joined and b boundary edges came out, f + 2 - b edges are pending, at least
+  // one until the end; then b = f + 2, and a disk of f triangles with no inner vertex has exactly
+  // f + 2 boundary edges, so every slot is used.
+  //
+  // Capacity: at most f + 2 edges are pending and f + 2 slots listed; the arrays grow before a
+  // triangle joins that would overflow either (slots_limit: the last slot the list may end before).
+  const double incircle_bound = geometry.bounds.incircle;  // stores below could alias it
+  std::int32_t* slots_end = slots + 3;
+  const std::int32_t* slots_limit = slots + slots_.size() - 1;
+  std::int32_t* pending_top = pending + 3;
+  slots[0] = static_cast<std::int32_t>(triangle_count_++);
+  slots[1] = static_cast<std::int32_t>(triangle_count_++);
+  slots[2] = located;
+  pending[0] = triangles[located].across[2];
+  pending[1] = triangles[located].across[1];
+  pending[2] = triangles[located].across[0];
 
-  // Fan p to the boundary: one triangle (a, b, p) per boundary edge, in the cavity's slots plus two
-  // new ones (a star-shaped cavity of f triangles has f + 2 boundary edges).
-  assert(boundary_count == cavity_count + 2);
-  while (cavity_count < boundary_count) {
-    if (cavity_count == cavity_.size()) {
-      grow_scratch(cavity_);
-      cavity = cavity_.data();
+  // The next walk starts from a new triangle, finite (one of (a, b, p) with a, b finite always
+  // exists) and preferably the one whose wedge at p holds the next point, which is usually near p:
+  // the walk then need not turn around p first. Only a hint, so plain floating point serves; NaN
+  // (infinite) corners fail both comparisons.
+  const Point2 ahead = static_cast<std::size_t>(p) + 1 < points.size() ? points[p + 1] : q;
+  const double ahead_x = ahead.x - q.x, ahead_y = ahead.y - q.y;
+  const auto side = [&](Point2 corner) {
+    return (corner.x - q.x) * ahead_y - (corner.y - q.y) * ahead_x;
+  };
+  std::int32_t facing = -1;
+
+  const std::int32_t* fan = slots;  // the slot of the next boundary edge
+  std::int32_t first = -1, previous = -1;
+  double previous_side = 0.0;
+  do {
+    const std::int32_t outside = *--pending_top;
+    const std::int32_t beyond = outside >> 2;
+    const int slot = outside & 3;  // the edge, opposite this vertex of `beyond`
+    Triangle& tri = triangles[beyond];
+    if (in_conflict(geometry, incircle_bound, tri, beyond, q, p)) {
+      if (slots_end > slots_limit) [[unlikely]] {
+        const std::ptrdiff_t fan_used = fan - slots, slots_used = slots_end - slots;
+        const std::ptrdiff_t pending_used = pending_top - pending;
+        grow_scratch();
+        slots = slots_.data();
+        pending = pending_.data();
+        fan = slots + fan_used;
+        slots_end = slots + slots_used;
+        slots_limit = slots + slots_.size() - 1;
+        pending_top = pending + pending_used;
+      }
+      *slots_end++ = beyond;
+      // The next edge counter-clockwise after the entry edge is slot + 1: it goes on top.
+      pending_top[0] = tri.across[kNext[slot + 1]];
+      pending_top[1] = tri.across[kNext[slot]];
+      pending_top += 2;
+      continue;
     }
-    cavity[cavity_count++] = static_cast<std::int32_t>(triangle_count_++);
-  }
-  for (std::size_t i = 0; i < boundary_count; ++i) {
-    const std::int32_t id = cavity[i];
-    const BoundaryEdge& edge = boundary[i];
+    // A boundary edge: seen from the kept triangle it runs b -> a, so a is its vertex slot + 2.
+    const int start = kNext[slot + 1];
+    const Point2 corner = tri.corner[start];
+    const std::int32_t from = vertices[beyond].index[start];
+    const std::int32_t id = *fan++;
     Triangle& t = triangles[id];
-    t.corner[0] = edge.corner_a;
-    t.corner[1] = edge.corner_b;
+    t.corner[0] = corner;
     t.corner[2] = q;
-    t.across[2] = edge.outside;
-    vertices[id] = {{edge.a, edge.b, p}};
-    triangles[edge.outside >> 2].across[edge.outside & 3] = handle(id, 2);
-    starting_at[edge.a + 1] = id;
-  }
-  // Triangle (a, b, p) meets (b, c, p) across edge (b, p): its slot 0, the other's slot 1.
-  for (std::size_t i = 0; i < boundary_count; ++i) {
-    const std::int32_t id = cavity[i];
-    const std::int32_t following = starting_at[boundary[i].b + 1];
-    triangles[id].across[0] = handle(following, 1);
-    triangles[following].across[1] = handle(id, 0);
-  }
-  // Walk from a finite new triangle next time; one of (a, b, p) with a, b finite always exists.
-  last_triangle_ = cavity[0];
-  for (std::size_t i = 0; i < boundary_count; ++i) {
-    if ((boundary[i].a | boundary[i].b) >= 0) {
-      last_triangle_ = cavity[i];
-      break;
+    t.across[1] = handle(previous, 0);  // the first one's is set at the end
+    t.across[2] = outside;
+    vertices[id].index[0] = from;
+    vertices[id].index[2] = p;
+    tri.across[slot] = handle(id, 2);
+    const double from_side = side(corner);
+    if (previous >= 0) {
+      // Finish the previous triangle (a, b, p): b is this edge's start.
+      Triangle& finished = triangles[previous];
+      finished.corner[1] = corner;
+      finished.across[0] = handle(id, 1);
+      vertices[previous].index[1] = from;
+      facing = previous_side >= 0.0 && from_side < 0.0 ? previous : facing;
+    } else {
+      first = id;
+    }
+    previous = id;
+    previous_side = from_side;
+  } while (pending_top != pending);
+  assert(fan == slots_end);  // f + 2 edges took the f cavity slots and two new ones
+  // The last triangle ends where the first starts.
+  Triangle& last = triangles[previous];
+  const Triangle& first_triangle = triangles[first];
+  last.corner[1] = first_triangle.corner[0];
+  last.across[0] = handle(first, 1);
+  vertices[previous].index[1] = vertices[first].index[0];
+  triangles[first].across[1] = handle(previous, 0);
+  facing = previous_side >= 0.0 && side(first_triangle.corner[0]) < 0.0 ? previous : facing;
+  if (facing < 0) {
+    // No finite wedge holds the next point (p is on the hull, or the last point): any finite one.
+    for (const std::int32_t* s = slots; s != slots_end; ++s) {
+      const TriangleVertices& v = vertices[*s];
+      if ((v.index[0] | v.index[1]) >= 0) {
+        facing = *s;
+        break;
+      }
     }
   }
-  if (!cell_triangle_.empty()) cell_triangle_[cells[p]] = last_triangle_;
+  last_triangle_ = facing;
+  if (!cell_triangle_.empty()) cell_triangle_[cells[p]] = facing;
 }
 
 template void TriangulationCore::triangulate<PlanarGeometry>(const PlanarGeometry&);

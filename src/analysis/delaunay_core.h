@@ -21,8 +21,12 @@
 // and the result is one Delaunay triangulation of the unperturbed points. Keys that are invariant
 // under the periodic translations make every image of a degenerate patch break its ties the same
 // way.
+#include <cmath>
 #include <cstdint>
+#include <memory>
+#include <new>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "kernels/predicates.h"
@@ -94,25 +98,55 @@ struct PeriodicKey {
   static constexpr std::int64_t shift_to_real(std::int64_t key) {
     return -((static_cast<std::int64_t>(j(key)) << kImageBits) + i(key));
   }
-  static constexpr bool is_real(std::int64_t key) { return i(key) == 0 && j(key) == 0; }
+  static constexpr bool is_real(std::int64_t key) {
+    return (key & ((kImageMask << kImageBits) | kImageMask)) ==
+           ((kImageBias << kImageBits) | kImageBias);
+  }
   static constexpr int kMaxImage = static_cast<int>(kImageBias) - 1;
 };
 
 /// Grows a vector's capacity with headroom, so later frames of similar size never reallocate.
-template <class T>
-void reserve_with_headroom(std::vector<T>& v, std::size_t needed) {
+template <class T, class Allocator>
+void reserve_with_headroom(std::vector<T, Allocator>& v, std::size_t needed) {
   if (v.capacity() < needed) v.reserve(needed + needed / 4 + 16);
 }
+
+/// std::allocator, except that an element made without a value is default-initialized: for buffers
+/// that every frame writes before it reads them (the triangle records above all), sizing them then
+/// costs no pass that zeroes a few megabytes, which a new object's first frame would pay for.
+template <class T>
+struct UninitializedAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = UninitializedAllocator<U>;
+  };
+  UninitializedAllocator() = default;
+  template <class U>
+  UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    if constexpr (sizeof...(Args) == 0) {
+      ::new (static_cast<void*>(p)) U;
+    } else {
+      ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+  }
+};
+
+/// A vector for buffers that every frame fills before reading: growing it writes nothing.
+template <class T>
+using Buffer = std::vector<T, UninitializedAllocator<T>>;
 
 class TriangulationCore {
  public:
   /// Point coordinates, in insertion order (the caller sorts them spatially).
-  std::vector<Point2> points;
+  Buffer<Point2> points;
   /// Symbolic-perturbation priority of each point; distinct for distinct points.
-  std::vector<std::int64_t> keys;
+  Buffer<std::int64_t> keys;
   /// Optional locality hint: a grid cell per point (cells.size() == points.size()) and the number
-  /// of cells. The walk then also considers the last triangle made in the point's cell.
-  std::vector<std::uint32_t> cells;
+  /// of cells. A walk that would start far from its point may start from the last triangle made in
+  /// the point's cell instead.
+  Buffer<std::uint32_t> cells;
   std::size_t cell_count = 0;
   /// Points not inserted because they coincide with an earlier point: (point, existing vertex).
   std::vector<std::int32_t> duplicates, duplicate_of;
@@ -124,6 +158,8 @@ class TriangulationCore {
   std::size_t triangle_count() const { return triangle_count_; }
   /// Vertex k of triangle t (counter-clockwise), or kInfinite.
   std::int32_t vertex(std::int32_t t, int k) const { return vertices_[t].index[k]; }
+  /// The stored coordinates of vertex k of triangle t (NaN for the infinite vertex).
+  Point2 corner(std::int32_t t, int k) const { return triangles_[t].corner[k]; }
   /// The triangle across the edge opposite vertex k of triangle t.
   std::int32_t neighbor(std::int32_t t, int k) const { return triangles_[t].across[k] >> 2; }
   bool is_infinite(std::int32_t t) const {
@@ -135,17 +171,11 @@ class TriangulationCore {
   struct alignas(64) Triangle {
     Point2 corner[3];        // vertex coordinates; NaN for the infinite vertex
     std::int32_t across[3];  // edge handles, see above
-    std::uint32_t mark;      // == the current stamp while in the cavity being built
+    std::int32_t unused;     // pads the record to one cache line
   };
   static_assert(sizeof(Triangle) == 64);
   struct TriangleVertices {
     std::int32_t index[3];
-  };
-
-  struct BoundaryEdge {
-    Point2 corner_a, corner_b;
-    std::int32_t a, b;     // the edge a -> b, counter-clockwise around the cavity
-    std::int32_t outside;  // handle of the edge in the triangle beyond it, which stays
   };
 
   template <class Geometry>
@@ -153,34 +183,34 @@ class TriangulationCore {
   template <class Geometry>
   void insert(const Geometry& geometry, std::int32_t p);
   template <class Geometry>
-  std::int32_t locate(const Geometry& geometry, std::int32_t p, std::int32_t& duplicate);
+  std::int32_t locate(const Geometry& geometry, std::int32_t p, std::int32_t& duplicate) const;
   template <class Geometry>
-  bool in_conflict(const Geometry& geometry, const Triangle* triangles, std::int32_t t, Point2 q,
-                   std::int32_t p) const;
-  template <class T>
-  static void grow_scratch(std::vector<T>& scratch);
+  int exit_edge(const Geometry& geometry, std::int32_t t, std::int32_t p) const;
+  /// Whether a triangle has the infinite vertex: NaN coordinates make the sum NaN (finite ones
+  /// cannot: a sum of three finite doubles overflows to one infinity, never to inf - inf).
+  static bool is_nowhere(const Triangle& t) {
+    return std::isnan(t.corner[0].x + t.corner[1].x + t.corner[2].x);
+  }
+  template <class Geometry>
+  bool in_conflict(const Geometry& geometry, double bound, const Triangle& tri, std::int32_t t,
+                   Point2 q, std::int32_t p) const;
+  void grow_scratch();
   template <class Geometry>
   bool undecided_conflict(const Geometry& geometry, std::int32_t t, std::int32_t p) const;
   template <class Geometry>
   int tie_break(const Geometry& geometry, std::int32_t a, std::int32_t b, std::int32_t c,
                 std::int32_t d) const;
-  std::uint32_t next_random() {
-    random_state_ ^= random_state_ << 13;
-    random_state_ ^= random_state_ >> 17;
-    random_state_ ^= random_state_ << 5;
-    return random_state_;
-  }
 
-  std::vector<Triangle> triangles_;         // [0, triangle_count_) in use
-  std::vector<TriangleVertices> vertices_;  // parallel to triangles_
+  // [0, triangle_count_) in use; vertices_ runs parallel to triangles_.
+  Buffer<Triangle> triangles_;
+  Buffer<TriangleVertices> vertices_;
   std::size_t triangle_count_ = 0;
-  std::vector<std::int32_t> cavity_;         // scratch, used up to a count kept in insert()
-  std::vector<BoundaryEdge> boundary_;       // scratch, likewise
+  // Scratch of one insertion, of one length (doubled, rarely, when a cavity could outgrow it):
+  // the slots the new triangles take (two new ones, then the cavity's), and the stack of edges
+  // still to look across.
+  std::vector<std::int32_t> slots_;
+  std::vector<std::int32_t> pending_;
   std::vector<std::int32_t> cell_triangle_;  // per cell: a triangle made there this frame, or -1
-  std::vector<std::int32_t>
-      edge_starting_at_;  // per vertex (+1, slot 0 for infinity): new triangle
-  std::uint32_t stamp_ = 0;
-  std::uint32_t random_state_ = 0x9e3779b9u;
   std::int32_t last_triangle_ = 0;
 };
 

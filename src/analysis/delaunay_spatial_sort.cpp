@@ -12,24 +12,28 @@ namespace {
 
 constexpr int kRounds = 6;  // the first round then holds 1/64 of the points
 
-// Position of cell (x, y) along the Hilbert curve of a side x side grid (side a power of two),
-// which runs from (0, 0) to (side - 1, 0): at each level, pick the quadrant, then rotate the
-// coordinates into that quadrant's orientation of the curve.
-std::uint32_t hilbert_position(std::uint32_t side, std::uint32_t x, std::uint32_t y) {
-  std::uint32_t position = 0;
-  for (std::uint32_t half = side / 2; half > 0; half /= 2) {
-    const std::uint32_t right = (x & half) ? 1 : 0;
-    const std::uint32_t upper = (y & half) ? 1 : 0;
-    position += half * half * ((3 * right) ^ upper);
-    if (upper == 0) {
-      if (right == 1) {
-        x = side - 1 - x;
-        y = side - 1 - y;
-      }
-      std::swap(x, y);
-    }
+// The Hilbert curve of a 2^level square, which runs from (0, 0) to (2^level - 1, 0): visit(x, y, d)
+// for each cell, d its position along the curve. Each quadrant holds the curve of half the side in
+// its own orientation, kept as a state instead of a coordinate map: whether x and y are exchanged
+// (`swapped`) and whether both are mirrored (`mirrored`, XORed into each bit). In the square's own
+// frame the quadrants follow lower left, upper left, upper right, lower right; a lower quadrant
+// exchanges the axes, the lower right one mirrors them as well.
+template <class Visit>
+void walk_curve(int level, std::uint32_t swapped, std::uint32_t mirrored, std::uint32_t x,
+                std::uint32_t y, std::uint32_t position, const Visit& visit) {
+  if (level == 0) {
+    visit(x, y, position);
+    return;
   }
-  return position;
+  const std::uint32_t half = 1u << (level - 1);
+  for (std::uint32_t digit = 0; digit < 4; ++digit) {
+    const std::uint32_t right = digit >> 1, upper = (digit ^ (digit >> 1)) & 1u;
+    const std::uint32_t x_bit = (swapped ? upper : right) ^ mirrored;
+    const std::uint32_t y_bit = (swapped ? right : upper) ^ mirrored;
+    const std::uint32_t lower = upper ^ 1u;
+    walk_curve(level - 1, swapped ^ lower, mirrored ^ (lower & right), x + x_bit * half,
+               y + y_bit * half, position + digit * half * half, visit);
+  }
 }
 
 }  // namespace
@@ -43,18 +47,21 @@ void HilbertGridSort::build_curve(int log2_x, int log2_y) {
   const bool along_x = log2_x >= log2_y;
   const std::uint32_t side = along_x ? cells_y : cells_x;
   curve_position_.resize(static_cast<std::size_t>(cells_x) * cells_y);
-  for (std::uint32_t cy = 0; cy < cells_y; ++cy) {
-    for (std::uint32_t cx = 0; cx < cells_x; ++cx) {
-      const std::uint32_t square = along_x ? cx / side : cy / side;
-      const std::uint32_t local =
-          along_x ? hilbert_position(side, cx % side, cy) : hilbert_position(side, cy % side, cx);
-      curve_position_[static_cast<std::size_t>(cy) * cells_x + cx] = square * side * side + local;
-    }
+  const int log2_side = along_x ? log2_y : log2_x;
+  const std::uint32_t squares = along_x ? cells_x / side : cells_y / side;
+  for (std::uint32_t square = 0; square < squares; ++square) {
+    const std::uint32_t first = square * side * side;
+    walk_curve(log2_side, 0, 0, 0, 0, 0, [&](std::uint32_t x, std::uint32_t y, std::uint32_t d) {
+      // Across a row of squares the curve's x runs along the row; down a column the axes swap.
+      const std::uint32_t cx = along_x ? square * side + x : y;
+      const std::uint32_t cy = along_x ? y : square * side + x;
+      curve_position_[static_cast<std::size_t>(cy) * cells_x + cx] = first + d;
+    });
   }
 }
 
 void HilbertGridSort::sort(std::span<const Point2> points, Point2 lower, Point2 upper,
-                           std::vector<std::int32_t>& order) {
+                           Buffer<std::int32_t>& order) {
   const std::size_t n = points.size();
   const double width = std::max(upper.x - lower.x, 0.0);
   const double height = std::max(upper.y - lower.y, 0.0);

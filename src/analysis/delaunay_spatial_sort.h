@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "kernels/predicates.h"
+#include "src/analysis/delaunay_core.h"
 
 namespace shearcell::delaunay_detail {
 
@@ -17,7 +18,7 @@ class HilbertGridSort {
   /// a cell). Points outside [lower, upper] are clamped into the border cells. The grid has about
   /// two points per cell; the curve of a given grid shape is computed once and kept.
   void sort(std::span<const Point2> points, Point2 lower, Point2 upper,
-            std::vector<std::int32_t>& order);
+            Buffer<std::int32_t>& order);
   /// The grid cell (row-major) of input point i in the last sort, and the number of cells.
   std::uint32_t cell_of(std::size_t i) const { return point_cell_[i]; }
   std::size_t cell_count() const { return curve_position_.size(); }
@@ -27,8 +28,8 @@ class HilbertGridSort {
 
   int log2_x_ = -1, log2_y_ = -1;
   std::vector<std::uint32_t> curve_position_;  // per cell (row-major): position along the curve
-  std::vector<std::uint32_t> point_position_;  // per point: its round and cell's curve position
-  std::vector<std::uint32_t> point_cell_;      // per point: its cell
+  Buffer<std::uint32_t> point_position_;       // per point: its round and cell's curve position
+  Buffer<std::uint32_t> point_cell_;           // per point: its cell
   std::vector<std::uint32_t> bucket_start_;    // per curve position: first slot in `order`
 };
 
