@@ -41,8 +41,9 @@ std::pair<std::size_t, std::size_t> engine_chunk(std::size_t n, int t, int threa
   return {std::min(n, blocks * t / threads * 16), std::min(n, blocks * (t + 1) / threads * 16)};
 }
 
-/// The pair pass as the engine's step runs it: the kernel over per-thread chunks of the list,
-/// reading the grain view the grain pass left (prepared once here by recompute_forces).
+/// The pair pass as the engine's step runs it: the kernel over per-thread runs of force segments
+/// (with the near sums), reading the grain view the grain pass left (prepared once here by
+/// recompute_forces).
 template <class Law, class Real, bool kSample>
 PairSums pair_pass(Simulation& sim) {
   Grains& g = sim.grains;
@@ -52,14 +53,17 @@ PairSums pair_pass(Simulation& sim) {
                     l.pair_i.data(), l.pair_j.data(),    l.damping.data()};
   in.view = l.grain_view.data();
   const PairForceOutput out{l.fx.data(), l.fy.data(), l.ft.data(), l.spring.data()};
+  const SegmentSums sums{l.near_fx.data(), l.near_fy.data(), l.near_ft.data()};
   const int threads = omp_get_max_threads();
-  const std::size_t n = l.pairs();
+  const std::size_t n = g.size();
   PairSums total;
 #pragma omp parallel num_threads(threads)
   {
-    const auto [lo, hi] = engine_chunk(n, omp_get_thread_num(), omp_get_num_threads());
-    const PairSums s = compute_pair_forces<Law, Real, kSample>(
-        sim.box, sim.parameters().law, sim.parameters().dt, in, out, lo, hi);
+    const auto [first, last] =
+        segment_share(l.row_start.data(), n, omp_get_thread_num(), omp_get_num_threads());
+    const PairSums s = compute_segment_forces<Law, Real, kSample>(
+        sim.box, sim.parameters().law, sim.parameters().dt, in, out, l.row_start.data(), n, first,
+        last, sums);
 #pragma omp critical
     total += s;
   }
@@ -95,9 +99,11 @@ void BM_Integrate(benchmark::State& state) {
   LeesEdwardsBox after = sim.box;
   after.offset += sim.box.shear_rate * sim.box.height * sim.parameters().dt;
   const GrainPassControl c{sim.box, after, sim.parameters().dt, 1.0, 1.0, 1.0};
-  const GrainPassInput in{
-      l.fx.data(),        l.fy.data(),     l.ft.data(),   l.row_start.data(), l.col_start.data(),
-      l.col_pairs.data(), g.radius.data(), g.mass.data(), g.inv_mass.data(),  g.inv_inertia.data()};
+  const GrainPassInput in{l.near_fx.data(),    l.near_fy.data(),  l.near_ft.data(),
+                          l.fx.data(),         l.fy.data(),       l.ft.data(),
+                          l.far_grain.data(),  l.far_pair.data(), l.far_grain.size(),
+                          g.radius.data(),     g.mass.data(),     g.inv_mass.data(),
+                          g.inv_inertia.data()};
   GrainPassState s{g.x.data(),
                    g.y.data(),
                    g.vx.data(),

@@ -1,10 +1,11 @@
 #pragma once
-// Phase two of the force evaluation fused with the integrator: one pass over grains sums each
-// grain's pair forces in a fixed order, completes the previous step's velocity (v(n), used for
-// sampled kinetic stress), kicks to v(n + 1/2), drifts, applies the affine cell deformation of the
-// servo, brings grains back into the Lees–Edwards cell and accumulates the displacements the skin
-// test and the MSD need. One read and one write of every grain array per step, plus the grain
-// view the next pair pass reads (pair_forces.h).
+// Phase two of the force evaluation fused with the integrator: one pass over grains completes each
+// grain's pair force sum in a fixed order (the pair pass left the sum over the pairs within the
+// grain's force segment; the few others are added here), completes the previous step's velocity
+// (v(n), used for sampled kinetic stress), kicks to v(n + 1/2), drifts, applies the affine cell
+// deformation of the servo, brings grains back into the Lees–Edwards cell and accumulates the
+// displacements the skin test and the MSD need. One read and one write of every grain array per
+// step, plus the grain view the next pair pass reads (pair_forces.h).
 //
 // Scheme (velocity Verlet in leapfrog form, ARCHITECTURE.md): the state between steps is x(n),
 // v(n - 1/2) and the pair forces F(n) = F(x(n), v(n - 1/2)).
@@ -23,14 +24,17 @@
 namespace shearcell {
 
 struct GrainPassInput {
-  // Pair forces and the two halves of each grain's pair list.
+  // Pair forces: each grain's sum over the pairs within its force segment (pair_forces.h,
+  // SegmentSums), and the list of the other ("far") pairs' j terms, sorted by grain then pair.
+  const double* __restrict near_fx;
+  const double* __restrict near_fy;
+  const double* __restrict near_ft;  ///< frictional only
   const double* __restrict pair_fx;
   const double* __restrict pair_fy;
-  const double* __restrict pair_ft;          ///< frictional only
-  const std::int64_t* __restrict row_start;  ///< pairs [row_start[g], row_start[g+1]) have i = g
-  /// col_pairs[col_start[g] .. col_start[g+1]) have j = g
-  const std::int64_t* __restrict col_start;
-  const std::int64_t* __restrict col_pairs;
+  const double* __restrict pair_ft;  ///< frictional only
+  const std::int32_t* __restrict far_grain;
+  const std::int32_t* __restrict far_pair;
+  std::size_t far_count;
   const double* __restrict radius;
   const double* __restrict mass;
   const double* __restrict inv_mass;
@@ -77,13 +81,13 @@ namespace detail {
 inline constexpr std::size_t kGrainBlock = 256;
 }  // namespace detail
 
-/// The grain pass over grains [begin, end), in blocks of kGrainBlock, each in three stages: a
-/// scalar gather of the pair forces (short loops of varying length, which SIMD would only mask),
-/// the integration proper as one `omp simd` loop over the block, and the Lees–Edwards wrap of the
-/// few grains that left the cell; then the block's grain view. Each grain's result is independent
-/// of the block it falls in: every value of the vector loop is 64-bit, so its vector length is 8,
-/// and blocks start on multiples of 8 when `begin` does (the engine's chunks start on multiples of
-/// 16), which leaves only the last grains of the array to the remainder loop.
+/// The grain pass over grains [begin, end), in blocks of kGrainBlock, each in three stages: the
+/// force sums (the near sums, plus the far terms in a scalar loop), the integration proper as one
+/// `omp simd` loop over the block, and the Lees–Edwards wrap of the few grains that left the cell;
+/// then the block's grain view. Each grain's result is independent of the block it falls in: every
+/// value of the vector loop is 64-bit, so its vector length is 8, and blocks start on multiples of
+/// 8 when `begin` does (the engine's chunks start on multiples of 16), which leaves only the last
+/// grains of the array to the remainder loop.
 template <bool kFriction, bool kSample>
 GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
                            const GrainPassState& s, std::size_t begin, std::size_t end) {
@@ -96,12 +100,14 @@ GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
   const double scale_x = c.scale_x, scale_y = c.scale_y, decay = c.velocity_decay;
   const LeesEdwardsBox after = c.box_after;  // a local copy: no store below can alias it
   // Local copies of the array pointers, for the same reason.
+  const double* __restrict near_fx = in.near_fx;
+  const double* __restrict near_fy = in.near_fy;
+  const double* __restrict near_ft = in.near_ft;
   const double* __restrict pair_fx = in.pair_fx;
   const double* __restrict pair_fy = in.pair_fy;
   const double* __restrict pair_ft = in.pair_ft;
-  const std::int64_t* __restrict row_start = in.row_start;
-  const std::int64_t* __restrict col_start = in.col_start;
-  const std::int64_t* __restrict col_pairs = in.col_pairs;
+  const std::int32_t* __restrict far_grain = in.far_grain;
+  const std::int32_t* __restrict far_pair = in.far_pair;
   const double* __restrict radius = in.radius;
   const double* __restrict mass = in.mass;
   const double* __restrict inv_mass = in.inv_mass;
@@ -125,29 +131,26 @@ GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
   // grain's arithmetic does not depend on where a block ends (remainder loops contract
   // multiply-adds differently).
   alignas(64) std::int64_t outside[kGrainBlock];
+  // The first far term of a grain at or after `begin`.
+  std::size_t far = static_cast<std::size_t>(
+      std::lower_bound(far_grain, far_grain + in.far_count, static_cast<std::int32_t>(begin)) -
+      far_grain);
   for (std::size_t first = begin; first < end; first += kGrainBlock) {
     const std::size_t count = end - first < kGrainBlock ? end - first : kGrainBlock;
-    // Stage 1. The summation order (the grain's row, then its column, each ascending) is the one
-    // Simulation::gather_forces uses, so the v(n) it reconstructs equals the integrator's.
+    // Stage 1: each grain's near sum, then its far terms in ascending pair order. The order is
+    // Simulation::gather_forces's too, so the v(n) it reconstructs equals the integrator's.
     for (std::size_t k = 0; k < count; ++k) {
-      const std::size_t g = first + k;
-      double fx = 0, fy = 0, ft = 0;
-      const std::int64_t row_end = row_start[g + 1];
-      for (std::int64_t p = row_start[g]; p < row_end; ++p) {
-        fx -= pair_fx[p];
-        fy -= pair_fy[p];
-        if constexpr (kFriction) ft += pair_ft[p];
-      }
-      const std::int64_t col_end = col_start[g + 1];
-      for (std::int64_t q = col_start[g]; q < col_end; ++q) {
-        const std::int64_t p = col_pairs[q];
-        fx += pair_fx[p];
-        fy += pair_fy[p];
-        if constexpr (kFriction) ft += pair_ft[p];
-      }
-      block_fx[k] = fx;
-      block_fy[k] = fy;
-      block_ft[k] = ft;
+      block_fx[k] = near_fx[first + k];
+      block_fy[k] = near_fy[first + k];
+      if constexpr (kFriction) block_ft[k] = near_ft[first + k];
+    }
+    const auto block_end = static_cast<std::int32_t>(first + count);
+    for (; far < in.far_count && far_grain[far] < block_end; ++far) {
+      const std::size_t k = static_cast<std::size_t>(far_grain[far]) - first;
+      const std::int32_t p = far_pair[far];
+      block_fx[k] += pair_fx[p];
+      block_fy[k] += pair_fy[p];
+      if constexpr (kFriction) block_ft[k] += pair_ft[p];
     }
 
     // Stage 2.

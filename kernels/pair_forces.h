@@ -24,6 +24,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 
 #if defined(__SSE2__)
 #include <immintrin.h>
@@ -424,6 +425,205 @@ PairSums compute_pair_forces(const LeesEdwardsBox& box, const ContactParameters&
         Law::kFriction ? out.ft + first : nullptr, acc);
   }
   return detail::to_sums<kSample>(acc);
+}
+
+/// Grains per force segment. The grain pass needs each grain's total pair force; summing it there
+/// from the per-pair arrays costs three scattered reads per column pair (a grain's pairs as j lie
+/// in rows up to thousands of slots back, out of L2). So the pair pass also sums per grain, while
+/// the forces it just wrote are in L1: the terms of each pair whose two grains lie in the same
+/// segment of kForceSegment slots. Segments are fixed by slot, independent of the thread count,
+/// and the pair pass splits its work between threads at segment boundaries, so each segment's
+/// sums have one writer and one order. The other pairs (about 11 % at 256: Hilbert blocks this
+/// size have a short perimeter) stay with the grain pass (NeighborList::far_*). 128 and 512 were
+/// measured too: more far pairs, or local sums that no longer fit in L1, cost more.
+inline constexpr std::size_t kForceSegment = 256;
+
+/// Per-grain sums of the terms of the pairs within one segment: force (x, y) and the tangential
+/// force sum (frictional only; torque = -R sum F_t).
+struct SegmentSums {
+  double* __restrict fx;
+  double* __restrict fy;
+  double* __restrict ft;  ///< frictional only
+};
+
+namespace detail {
+/// Scratch slots after a segment's grains, for the j terms of pairs leaving the segment.
+inline constexpr std::size_t kSegmentScratch = 8;
+}  // namespace detail
+
+/// Where pair p's j term goes in a segment's sums: j's place in the segment [base, base + count),
+/// or for a j beyond it (j > i >= base, so the offset is never negative), one of the scratch
+/// slots after it, rotating so that consecutive scratch updates do not wait on each other.
+inline std::size_t segment_slot(std::int32_t j, std::int64_t base, std::size_t count,
+                                std::int64_t p) {
+  const auto offset = static_cast<std::size_t>(j - base);
+  // A select by mask, not `?:`: GCC turns that into a branch, mispredicted for far pairs.
+  const std::size_t near = std::size_t{0} - static_cast<std::size_t>(offset < count);
+  const std::size_t scratch = count + (static_cast<std::size_t>(p) & (detail::kSegmentScratch - 1));
+  return (offset & near) | (scratch & ~near);
+}
+
+/// The near sums of the grains [first, last) of one segment (last - first <= kForceSegment), from
+/// the pair forces of their rows: per grain, the sum of its terms as j (pairs in earlier rows of
+/// the segment, ascending), plus the sum of its own row (ascending, from zero). A pair whose j lies
+/// beyond the segment adds its j term to a scratch slot instead, and is summed by the grain pass.
+/// The same function restores the sums from stored pair forces (NeighborList::index_pairs), which
+/// so come back bit for bit.
+///
+/// With SIMD, a grain's (x, y[, t]) is one vector record: each update is one read-modify-write
+/// instead of two or three, and each lane adds in the order of the scalar loop, so all three
+/// forms give the same bits.
+template <bool kFriction>
+inline void sum_segment(const std::int64_t* __restrict row_start,
+                        const std::int32_t* __restrict pair_j, const double* __restrict fx,
+                        const double* __restrict fy, const double* __restrict ft, std::size_t first,
+                        std::size_t last, const SegmentSums& out) {
+  constexpr std::size_t kScratch = detail::kSegmentScratch;
+  const std::size_t count = last - first;
+  const auto base = static_cast<std::int64_t>(first);
+#if defined(__AVX__)
+  if constexpr (kFriction) {
+    alignas(64) double col[(kForceSegment + kScratch) * 4], row[kForceSegment * 4];
+    const __m256d zero = _mm256_setzero_pd();
+    for (std::size_t k = 0; k < count + kScratch; ++k) _mm256_store_pd(col + 4 * k, zero);
+    const __m256d row_sign = _mm256_set_pd(0.0, 0.0, -0.0, -0.0);  // row terms: -F_x, -F_y, +F_t
+    for (std::size_t k = 0; k < count; ++k) {
+      __m256d sum = zero;
+      const std::int64_t row_end = row_start[first + k + 1];
+      for (std::int64_t p = row_start[first + k]; p < row_end; ++p) {
+        const __m256d f = _mm256_set_pd(0.0, ft[p], fy[p], fx[p]);  // lanes x, y, t, unused
+        sum = _mm256_add_pd(sum, _mm256_xor_pd(f, row_sign));
+        double* c = col + 4 * segment_slot(pair_j[p], base, count, p);
+        _mm256_store_pd(c, _mm256_add_pd(_mm256_load_pd(c), f));
+      }
+      _mm256_store_pd(row + 4 * k, sum);
+    }
+    for (std::size_t k = 0; k < count; ++k) {
+      alignas(32) double v[4];
+      _mm256_store_pd(v, _mm256_add_pd(_mm256_load_pd(col + 4 * k), _mm256_load_pd(row + 4 * k)));
+      out.fx[first + k] = v[0];
+      out.fy[first + k] = v[1];
+      out.ft[first + k] = v[2];
+    }
+    return;
+  }
+#endif
+#if defined(__SSE2__)
+  if constexpr (!kFriction) {
+    alignas(64) double col[(kForceSegment + kScratch) * 2], row[kForceSegment * 2];
+    const __m128d zero = _mm_setzero_pd();
+    for (std::size_t k = 0; k < count + kScratch; ++k) _mm_store_pd(col + 2 * k, zero);
+    const __m128d row_sign = _mm_set1_pd(-0.0);  // row terms are -F
+    for (std::size_t k = 0; k < count; ++k) {
+      __m128d sum = zero;
+      const std::int64_t row_end = row_start[first + k + 1];
+      for (std::int64_t p = row_start[first + k]; p < row_end; ++p) {
+        const __m128d f = _mm_set_pd(fy[p], fx[p]);  // lanes x, y
+        sum = _mm_add_pd(sum, _mm_xor_pd(f, row_sign));
+        double* c = col + 2 * segment_slot(pair_j[p], base, count, p);
+        _mm_store_pd(c, _mm_add_pd(_mm_load_pd(c), f));
+      }
+      _mm_store_pd(row + 2 * k, sum);
+    }
+    for (std::size_t k = 0; k < count; ++k) {
+      const __m128d v = _mm_add_pd(_mm_load_pd(col + 2 * k), _mm_load_pd(row + 2 * k));
+      _mm_storel_pd(out.fx + first + k, v);
+      _mm_storeh_pd(out.fy + first + k, v);
+    }
+    return;
+  }
+#endif
+  alignas(64) double cx[kForceSegment + kScratch], cy[kForceSegment + kScratch],
+      ct[kForceSegment + kScratch];
+  alignas(64) double rx[kForceSegment], ry[kForceSegment], rt[kForceSegment];
+  for (std::size_t k = 0; k < count + kScratch; ++k) cx[k] = cy[k] = ct[k] = 0.0;
+  for (std::size_t k = 0; k < count; ++k) {
+    double sx = 0, sy = 0, st = 0;
+    const std::int64_t row_end = row_start[first + k + 1];
+    for (std::int64_t p = row_start[first + k]; p < row_end; ++p) {
+      const double px = fx[p], py = fy[p];
+      sx -= px;
+      sy -= py;
+      const std::size_t slot = segment_slot(pair_j[p], base, count, p);
+      cx[slot] += px;
+      cy[slot] += py;
+      if constexpr (kFriction) {
+        const double pt = ft[p];
+        st += pt;
+        ct[slot] += pt;
+      }
+    }
+    rx[k] = sx;
+    ry[k] = sy;
+    rt[k] = st;
+  }
+  for (std::size_t k = 0; k < count; ++k) {
+    out.fx[first + k] = cx[k] + rx[k];
+    out.fy[first + k] = cy[k] + ry[k];
+    if constexpr (kFriction) out.ft[first + k] = ct[k] + rt[k];
+  }
+}
+
+/// Forces of the pairs of the grains in segments [segment_begin, segment_end) (rows in list
+/// order), then the segments' near sums, each as soon as its last pair is done. Pairs are
+/// blocked as in compute_pair_forces, from the first pair of segment_begin; a pair's force does
+/// not depend on the blocks (padding), so neither does anything else.
+template <class Law, class Real, bool kSample>
+PairSums compute_segment_forces(const LeesEdwardsBox& box, const ContactParameters& law, double dt,
+                                const PairForceInput& in, const PairForceOutput& out,
+                                const std::int64_t* __restrict row_start, std::size_t grain_count,
+                                std::size_t segment_begin, std::size_t segment_end,
+                                const SegmentSums& sums) {
+  const LeesEdwardsBox b = box;
+  const detail::PairConstants<Real> c(law, dt);
+  detail::PairAccumulator acc;
+  auto segment_first = [&](std::size_t s) { return std::min(s * kForceSegment, grain_count); };
+  const auto begin = static_cast<std::size_t>(row_start[segment_first(segment_begin)]);
+  const auto end = static_cast<std::size_t>(row_start[segment_first(segment_end)]);
+  std::size_t next = segment_begin;  // the first segment not yet summed
+  for (std::size_t first = begin; first < end; first += detail::kPairBlock) {
+    const std::size_t count = std::min(end - first, detail::kPairBlock);
+    detail::pair_block<Law, Real, kSample>(
+        b, c, in, count, in.pair_i + first, in.pair_j + first, in.damping + first,
+        Law::kFriction ? out.spring + first : nullptr, out.fx + first, out.fy + first,
+        Law::kFriction ? out.ft + first : nullptr, acc);
+    const auto done = static_cast<std::int64_t>(first + count);
+    while (next < segment_end && row_start[segment_first(next + 1)] <= done) {
+      sum_segment<Law::kFriction>(row_start, in.pair_j, out.fx, out.fy, out.ft, segment_first(next),
+                                  segment_first(next + 1), sums);
+      ++next;
+    }
+  }
+  // Segments without pairs (or a range with none) still need their sums (zeros).
+  for (; next < segment_end; ++next)
+    sum_segment<Law::kFriction>(row_start, in.pair_j, out.fx, out.fy, out.ft, segment_first(next),
+                                segment_first(next + 1), sums);
+  return detail::to_sums<kSample>(acc);
+}
+
+/// Thread t's share of the force segments of `grain_count` grains: [first, last), with the
+/// boundaries placed so that each share holds about the same number of pairs.
+inline std::pair<std::size_t, std::size_t> segment_share(const std::int64_t* row_start,
+                                                         std::size_t grain_count, int t,
+                                                         int threads) {
+  const std::size_t segments = (grain_count + kForceSegment - 1) / kForceSegment;
+  const std::int64_t pairs = row_start[grain_count];
+  // The first segment whose first pair is at or past the share's target pair.
+  auto boundary = [&](int k) -> std::size_t {
+    if (k <= 0) return 0;
+    if (k >= threads) return segments;
+    const std::int64_t target = pairs * k / threads;
+    std::size_t lo = 0, hi = segments;
+    while (lo < hi) {
+      const std::size_t mid = (lo + hi) / 2;
+      if (row_start[mid * kForceSegment] < target)
+        lo = mid + 1;
+      else
+        hi = mid;
+    }
+    return lo;
+  };
+  return {boundary(t), boundary(t + 1)};
 }
 
 }  // namespace shearcell

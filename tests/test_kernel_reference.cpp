@@ -3,7 +3,9 @@
 // packing with pairs straddling the Lees–Edwards boundary: frictional and frictionless agree to
 // round-off in double and within float tolerance in mixed precision, including the stress sums.
 // Also: a pair's force does not depend on where the list is split (the thread-count invariance
-// of the step rests on it), and the grain pass matches a scalar leapfrog.
+// of the step rests on it), the per-grain sums the pair pass forms (and a checkpoint load
+// restores) are the plain force sums and do not depend on how threads share the work, and the
+// grain pass matches a scalar leapfrog.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -243,6 +245,127 @@ TEST(KernelReference, EngineStepMatchesScalarLoop) {
     double scale = 0;
     const double worst = worst_difference(got, ref, scale);
     EXPECT_LT(worst, 1e-12 * scale) << threads << " threads";
+  }
+  omp_set_num_threads(1);
+}
+
+/// Per grain, the pair pass's near sum plus the far terms the grain pass adds, in its order.
+struct GrainForce {
+  std::vector<double> fx, fy, ft;
+};
+GrainForce engine_grain_forces(const NeighborList& l, std::size_t n, bool friction) {
+  GrainForce g{std::vector<double>(l.near_fx.begin(), l.near_fx.end()),
+               std::vector<double>(l.near_fy.begin(), l.near_fy.end()),
+               friction ? std::vector<double>(l.near_ft.begin(), l.near_ft.end())
+                        : std::vector<double>(n, 0.0)};
+  for (std::size_t k = 0; k < l.far_grain.size(); ++k) {
+    const std::int32_t a = l.far_grain[k], p = l.far_pair[k];
+    g.fx[a] += l.fx[p];
+    g.fy[a] += l.fy[p];
+    if (friction) g.ft[a] += l.ft[p];
+  }
+  return g;
+}
+
+TEST(KernelReference, SegmentSumsMatchPlainForceSums) {
+  // The pair pass's per-grain sums (within force segments) and the far list together give each
+  // grain its whole pair force, as a plain loop over the pairs does.
+  for (bool friction : {true, false}) {
+    Simulation sim = sheared_packing(friction);
+    sim.recompute_forces();
+    const NeighborList& l = sim.list;
+    const std::size_t n = sim.grains.size();
+    ASSERT_GT(n, kForceSegment) << "the scene must span more than one segment";
+    std::vector<double> fx(n, 0.0), fy(n, 0.0), ft(n, 0.0);
+    std::size_t crossing = 0;
+    for (std::size_t p = 0; p < l.pairs(); ++p) {
+      const std::size_t i = l.pair_i[p], j = l.pair_j[p];
+      fx[j] += l.fx[p];
+      fy[j] += l.fy[p];
+      fx[i] -= l.fx[p];
+      fy[i] -= l.fy[p];
+      if (friction) {
+        ft[i] += l.ft[p];
+        ft[j] += l.ft[p];
+      }
+      crossing += i / kForceSegment != j / kForceSegment ? 1 : 0;
+    }
+    ASSERT_GT(crossing, 10u) << "the scene must have pairs between segments";
+    EXPECT_EQ(l.far_grain.size(), crossing);
+    const GrainForce got = engine_grain_forces(l, n, friction);
+    double scale = 0, worst = 0;
+    for (std::size_t g = 0; g < n; ++g) {
+      scale = std::max({scale, std::fabs(fx[g]), std::fabs(fy[g])});
+      worst = std::max({worst, std::fabs(got.fx[g] - fx[g]), std::fabs(got.fy[g] - fy[g]),
+                        std::fabs(got.ft[g] - ft[g])});
+    }
+    EXPECT_LT(worst, 1e-12 * scale) << (friction ? "frictional" : "frictionless");
+  }
+}
+
+TEST(KernelReference, SegmentSumsDoNotDependOnTheSplit) {
+  // Threads take runs of whole segments: however the segments are shared out, every pair force
+  // and every grain sum comes out the same, to the bit, and index_pairs (a checkpoint load)
+  // recomputes the same sums from the stored forces.
+  for (bool friction : {true, false}) {
+    NeighborList one_thread;
+    for (int threads : {1, 2}) {
+      omp_set_num_threads(threads);
+      Simulation sim = sheared_packing(friction);
+      const Simulation start = sim;
+      sim.recompute_forces();
+      const NeighborList whole = sim.list;
+      if (threads == 1) one_thread = whole;
+      for (std::size_t k = 0; k < sim.grains.size(); ++k) {
+        ASSERT_EQ(whole.near_fx[k], one_thread.near_fx[k]) << "grain " << k << ", " << threads;
+        ASSERT_EQ(whole.near_fy[k], one_thread.near_fy[k]) << "grain " << k << ", " << threads;
+      }
+      // One call per segment, the last first: any order of the segments.
+      Grains& g = sim.grains;
+      NeighborList& l = sim.list;
+      l.spring = start.list.spring;
+      PairForceInput in{g.x.data(),      g.y.data(),         g.vx_est.data(),
+                        g.vy_est.data(), g.omega_est.data(), g.radius.data(),
+                        l.pair_i.data(), l.pair_j.data(),    l.damping.data()};
+      in.view = l.grain_view.data();
+      const PairForceOutput out{l.fx.data(), l.fy.data(), l.ft.data(), l.spring.data()};
+      const SegmentSums sums{l.near_fx.data(), l.near_fy.data(), l.near_ft.data()};
+      const std::size_t n = g.size(), segments = (n + kForceSegment - 1) / kForceSegment;
+      for (std::size_t s = segments; s-- > 0;) {
+        if (friction)
+          compute_segment_forces<FrictionalLaw, double, false>(
+              sim.box, sim.parameters().law, sim.parameters().dt, in, out, l.row_start.data(), n, s,
+              s + 1, sums);
+        else
+          compute_segment_forces<FrictionlessLaw, double, false>(
+              sim.box, sim.parameters().law, sim.parameters().dt, in, out, l.row_start.data(), n, s,
+              s + 1, sums);
+      }
+      for (std::size_t p = 0; p < l.pairs(); ++p) {
+        ASSERT_EQ(l.fx[p], whole.fx[p]) << "pair " << p;
+        ASSERT_EQ(l.fy[p], whole.fy[p]) << "pair " << p;
+      }
+      for (std::size_t k = 0; k < n; ++k) {
+        ASSERT_EQ(l.near_fx[k], whole.near_fx[k]) << "grain " << k << ", " << threads;
+        ASSERT_EQ(l.near_fy[k], whole.near_fy[k]) << "grain " << k << ", " << threads;
+        if (friction) {
+          ASSERT_EQ(l.near_ft[k], whole.near_ft[k]) << "grain " << k;
+        }
+      }
+      NeighborList restored = whole;
+      std::fill(restored.near_fx.begin(), restored.near_fx.end(), 0.0);
+      restored.index_pairs(n);
+      for (std::size_t k = 0; k < n; ++k) {
+        ASSERT_EQ(restored.near_fx[k], whole.near_fx[k]) << "grain " << k;
+        ASSERT_EQ(restored.near_fy[k], whole.near_fy[k]) << "grain " << k;
+        if (friction) {
+          ASSERT_EQ(restored.near_ft[k], whole.near_ft[k]) << "grain " << k;
+        }
+      }
+      ASSERT_EQ(restored.far_pair.size(), whole.far_pair.size());
+      for (std::size_t k = 0; k < whole.far_pair.size(); ++k)
+        ASSERT_EQ(restored.far_pair[k], whole.far_pair[k]);
+    }
   }
   omp_set_num_threads(1);
 }

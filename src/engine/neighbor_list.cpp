@@ -7,6 +7,7 @@
 #include <string>
 #include <utility>
 
+#include "kernels/pair_forces.h"
 #include "src/core/errors.h"
 
 namespace shearcell {
@@ -265,7 +266,11 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
                 static_cast<std::int32_t>(i));
   }
   carry_history(grains, law, by_slot);
-  index_columns(n);
+  index_far(n);
+  // The forces are zero until the next pair pass, and so are their sums.
+  near_fx.assign(n, 0.0);
+  near_fy.assign(n, 0.0);
+  near_ft.assign(friction_ ? n : 0, 0.0);
   built_ids_.assign(grains.id.begin(), grains.id.end());
 
   strain_since_build = 0;
@@ -275,21 +280,42 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
   std::fill(grains.skin_uy.begin(), grains.skin_uy.end(), 0.0);
 }
 
-void NeighborList::index_columns(std::size_t n) {
-  col_start.assign(n + 1, 0);
-  for (std::size_t p = 0; p < pairs(); ++p) ++col_start[pair_j[p] + 1];
-  for (std::size_t g = 0; g < n; ++g) col_start[g + 1] += col_start[g];
-  col_pairs.resize(pairs());
-  row_count_.assign(col_start.begin(), col_start.end() - 1);  // fill cursors
+void NeighborList::index_far(std::size_t n) {
+  // A counting sort of the far pairs by j; each j's pairs stay in list order.
+  row_count_.assign(n + 1, 0);
   for (std::size_t p = 0; p < pairs(); ++p)
-    col_pairs[row_count_[pair_j[p]]++] = static_cast<std::int64_t>(p);
+    if (pair_i[p] / kForceSegment != pair_j[p] / kForceSegment) ++row_count_[pair_j[p] + 1];
+  for (std::size_t g = 0; g < n; ++g) row_count_[g + 1] += row_count_[g];
+  far_grain.resize(row_count_[n]);
+  far_pair.resize(row_count_[n]);
+  for (std::size_t p = 0; p < pairs(); ++p) {
+    const std::int32_t j = pair_j[p];
+    if (pair_i[p] / kForceSegment == j / kForceSegment) continue;
+    const std::int64_t k = row_count_[j]++;
+    far_grain[k] = j;
+    far_pair[k] = static_cast<std::int32_t>(p);
+  }
 }
 
 void NeighborList::index_pairs(std::size_t n) {
   row_start.assign(n + 1, 0);
   for (std::size_t p = 0; p < pairs(); ++p) ++row_start[pair_i[p] + 1];
   for (std::size_t g = 0; g < n; ++g) row_start[g + 1] += row_start[g];
-  index_columns(n);
+  index_far(n);
+  // The near sums of the forces as stored, by the pair pass's own function: the same bits.
+  near_fx.assign(n, 0.0);
+  near_fy.assign(n, 0.0);
+  near_ft.assign(friction_ ? n : 0, 0.0);
+  const SegmentSums sums{near_fx.data(), near_fy.data(), near_ft.data()};
+  for (std::size_t first = 0; first < n; first += kForceSegment) {
+    const std::size_t last = std::min(n, first + kForceSegment);
+    if (friction_ && ft.size() == pairs())
+      sum_segment<true>(row_start.data(), pair_j.data(), fx.data(), fy.data(), ft.data(), first,
+                        last, sums);
+    else
+      sum_segment<false>(row_start.data(), pair_j.data(), fx.data(), fy.data(), nullptr, first,
+                         last, sums);
+  }
   // The pairs came from elsewhere: the next build carries their history by id.
   built_ids_.clear();
 }

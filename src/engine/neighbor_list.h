@@ -1,8 +1,9 @@
 #pragma once
 // Half Verlet list with a skin, built from a cell grid, stored flat: pair p joins grains
 // pair_i[p] < pair_j[p] (slots), rows of equal i are contiguous, and each pair's contact history
-// (the tangential spring) and force live beside it so they stream with it. `col_*` is the
-// transposed index: the pairs in which a grain is the j side, in ascending order.
+// (the tangential spring) and force live beside it so they stream with it. Beside the grains: each
+// grain's sum of the terms of the pairs within its force segment (pair_forces.h, kForceSegment),
+// written by the pair pass, and `far_*`, the pairs whose j lies in another segment than i, by j.
 //
 // The rebuild test is measured relative to the affine shear flow (see `needs_rebuild`), so the
 // rebuild interval does not shrink as the cell grows.
@@ -55,9 +56,15 @@ class NeighborList {
   AlignedVector<double> spring;   ///< tangential spring xi (frictional only)
   AlignedVector<double> fx, fy;   ///< force on j from i
   AlignedVector<double> ft;       ///< tangential force on j along t (frictional only)
-  AlignedVector<std::int64_t> row_start, col_start, col_pairs;
+  AlignedVector<std::int64_t> row_start;
+  /// Per grain: the sum of its terms of the pairs within its force segment (force on it, and the
+  /// sum of F_t; frictional only), as the last pair pass left them.
+  AlignedVector<double> near_fx, near_fy, near_ft;
+  /// The pairs whose j lies in a later force segment than i: (j, pair), sorted by j, then pair.
+  AlignedVector<std::int32_t> far_grain, far_pair;
 
-  /// Rebuilds the derived indices (rows, columns) from pair_i/pair_j, e.g. after a checkpoint load.
+  /// Rebuilds the derived indices (rows, far pairs) from pair_i/pair_j and the near sums from the
+  /// pair forces, bit for bit as the pair pass forms them, e.g. after a checkpoint load.
   void index_pairs(std::size_t grain_count);
 
   /// The grains as the pair pass reads them (pair_forces.h, GrainView): engine scratch, written
@@ -74,7 +81,7 @@ class NeighborList {
   void search(const Grains& grains, const LeesEdwardsBox& box);
   void carry_history(const Grains& grains, const ContactParameters& law, bool by_slot);
   void collect_history(const Grains& grains);
-  void index_columns(std::size_t grain_count);
+  void index_far(std::size_t grain_count);
 
   double skin_ = 0.3, max_diameter_ = 1.2;
   bool friction_ = true;

@@ -22,17 +22,23 @@ std::pair<std::size_t, std::size_t> chunk(std::size_t n, int thread, int threads
   return {std::min(lo, n), std::min(hi, n)};
 }
 
+/// The pair pass: each thread takes a run of whole force segments (segment_share), so that each
+/// grain's near sum has one writer and a fixed order whatever the thread count.
 template <class Law, class Real, bool kSample>
 PairSums pair_pass(const LeesEdwardsBox& box, const ContactParameters& law, double dt,
-                   const PairForceInput& in, const PairForceOutput& out, std::size_t n) {
+                   const PairForceInput& in, const PairForceOutput& out, NeighborList& list,
+                   std::size_t grain_count) {
   const int threads = omp_get_max_threads();
   std::vector<PairSums> partial(threads);
+  const SegmentSums sums{list.near_fx.data(), list.near_fy.data(), list.near_ft.data()};
+  const std::int64_t* row_start = list.row_start.data();
 #pragma omp parallel num_threads(threads)
   {
     // Split over the team granted, which may be smaller than asked (nested regions).
     const int t = omp_get_thread_num();
-    const auto [lo, hi] = chunk(n, t, omp_get_num_threads());
-    partial[t] = compute_pair_forces<Law, Real, kSample>(box, law, dt, in, out, lo, hi);
+    const auto [first, last] = segment_share(row_start, grain_count, t, omp_get_num_threads());
+    partial[t] = compute_segment_forces<Law, Real, kSample>(box, law, dt, in, out, row_start,
+                                                            grain_count, first, last, sums);
   }
   PairSums total;
   for (const PairSums& s : partial) total += s;
@@ -85,21 +91,22 @@ PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& pa
                     list.pair_i.data(),   list.pair_j.data(),      list.damping.data()};
   in.view = list.grain_view.data();
   const PairForceOutput out{list.fx.data(), list.fy.data(), list.ft.data(), list.spring.data()};
-  const std::size_t n = list.pairs();
+  const std::size_t n = grain_count;
   const ContactParameters& law = params.law;
   const double dt = params.dt;
+  NeighborList& l = list;
   if (params.friction) {
     if (params.precision == Precision::Mixed)
-      return sample ? pair_pass<FrictionalLaw, float, true>(box, law, dt, in, out, n)
-                    : pair_pass<FrictionalLaw, float, false>(box, law, dt, in, out, n);
-    return sample ? pair_pass<FrictionalLaw, double, true>(box, law, dt, in, out, n)
-                  : pair_pass<FrictionalLaw, double, false>(box, law, dt, in, out, n);
+      return sample ? pair_pass<FrictionalLaw, float, true>(box, law, dt, in, out, l, n)
+                    : pair_pass<FrictionalLaw, float, false>(box, law, dt, in, out, l, n);
+    return sample ? pair_pass<FrictionalLaw, double, true>(box, law, dt, in, out, l, n)
+                  : pair_pass<FrictionalLaw, double, false>(box, law, dt, in, out, l, n);
   }
   if (params.precision == Precision::Mixed)
-    return sample ? pair_pass<FrictionlessLaw, float, true>(box, law, dt, in, out, n)
-                  : pair_pass<FrictionlessLaw, float, false>(box, law, dt, in, out, n);
-  return sample ? pair_pass<FrictionlessLaw, double, true>(box, law, dt, in, out, n)
-                : pair_pass<FrictionlessLaw, double, false>(box, law, dt, in, out, n);
+    return sample ? pair_pass<FrictionlessLaw, float, true>(box, law, dt, in, out, l, n)
+                  : pair_pass<FrictionlessLaw, float, false>(box, law, dt, in, out, l, n);
+  return sample ? pair_pass<FrictionlessLaw, double, true>(box, law, dt, in, out, l, n)
+                : pair_pass<FrictionlessLaw, double, false>(box, law, dt, in, out, l, n);
 }
 
 }  // namespace
@@ -125,7 +132,9 @@ double Simulation::min_diameter() const {
   return 2.0 * *std::min_element(grains.radius.begin(), grains.radius.end());
 }
 
-double Simulation::packing_fraction() const { return grain_area_ / (box.length * box.height); }
+double Simulation::packing_fraction() const {
+  return grain_area_ / (box.length * box.height);
+}
 
 void Simulation::prime() {
   set_parameters(params_);
@@ -138,7 +147,9 @@ void Simulation::prime() {
   recompute_forces();
 }
 
-void Simulation::recompute_forces() { compute_pair_forces(sample_pending); }
+void Simulation::recompute_forces() {
+  compute_pair_forces(sample_pending);
+}
 
 void Simulation::compute_pair_forces(bool sample) {
   pending_pair_sums = run_pair_pass(box, params_, grains, list, sample, true);
@@ -159,10 +170,10 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
       break;
     case CellControl::IsotropicPressure:
       // A dilute gas carries no pressure to servo on: compress it at a fixed rate first.
-      scale_x = scale_y = std::exp(
-          (filtered_pressure < 0.1 ? -params_.compression_rate
-                                   : servo_rate(filtered_pressure, params_.servo_rate_cap)) *
-          dt);
+      scale_x = scale_y = std::exp((filtered_pressure < 0.1
+                                        ? -params_.compression_rate
+                                        : servo_rate(filtered_pressure, params_.servo_rate_cap)) *
+                                   dt);
       break;
     case CellControl::IsotropicCompression: {
       const double phi = grain_area_ / (box.length * box.height);
@@ -181,11 +192,13 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
   after.offset -= after.length * std::floor(after.offset / after.length);
   if (after.offset >= after.length) after.offset = 0.0;
 
-  const GrainPassControl c{box, after, dt, scale_x, scale_y,
-                           velocity_decay_time > 0 ? std::exp(-dt / velocity_decay_time) : 1.0};
-  const GrainPassInput in{list.fx.data(),        list.fy.data(),        list.ft.data(),
-                          list.row_start.data(), list.col_start.data(), list.col_pairs.data(),
-                          grains.radius.data(),  grains.mass.data(),    grains.inv_mass.data(),
+  const GrainPassControl c{
+      box,     after,   dt,
+      scale_x, scale_y, velocity_decay_time > 0 ? std::exp(-dt / velocity_decay_time) : 1.0};
+  const GrainPassInput in{list.near_fx.data(),      list.near_fy.data(),  list.near_ft.data(),
+                          list.fx.data(),           list.fy.data(),       list.ft.data(),
+                          list.far_grain.data(),    list.far_pair.data(), list.far_grain.size(),
+                          grains.radius.data(),     grains.mass.data(),   grains.inv_mass.data(),
                           grains.inv_inertia.data()};
   GrainPassState s{grains.x.data(),
                    grains.y.data(),
@@ -230,8 +243,7 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
     completed.velocity_fluctuation = std::sqrt(g.fluctuation_sq / static_cast<double>(n));
     // First-order low-pass over servo_filter_time: the servo sees the stress of the last few
     // contact times, not the noise of one step.
-    const double weight =
-        1.0 - std::exp(-params_.sample_interval * dt / params_.servo_filter_time);
+    const double weight = 1.0 - std::exp(-params_.sample_interval * dt / params_.servo_filter_time);
     filtered_stress_yy += weight * (completed.stress_yy - filtered_stress_yy);
     filtered_pressure +=
         weight * (0.5 * (completed.stress_xx + completed.stress_yy) - filtered_pressure);
@@ -261,24 +273,20 @@ void Simulation::gather_forces(AlignedVector<double>& fx, AlignedVector<double>&
   fx.assign(n, 0.0);
   fy.assign(n, 0.0);
   torque.assign(n, 0.0);
-  // Same summation order as integrate_grains, so v(n) here equals the one the integrator forms.
+  // Same summation order as integrate_grains (near sum, then the far terms in list order), so
+  // v(n) here equals the one the integrator forms.
   for (std::size_t g = 0; g < n; ++g) {
-    double sx = 0, sy = 0, st = 0;
-    for (std::int64_t p = list.row_start[g]; p < list.row_start[g + 1]; ++p) {
-      sx -= list.fx[p];
-      sy -= list.fy[p];
-      if (params_.friction) st += list.ft[p];
-    }
-    for (std::int64_t q = list.col_start[g]; q < list.col_start[g + 1]; ++q) {
-      const std::int64_t p = list.col_pairs[q];
-      sx += list.fx[p];
-      sy += list.fy[p];
-      if (params_.friction) st += list.ft[p];
-    }
-    fx[g] = sx;
-    fy[g] = sy;
-    torque[g] = -grains.radius[g] * st;
+    fx[g] = list.near_fx[g];
+    fy[g] = list.near_fy[g];
+    if (params_.friction) torque[g] = list.near_ft[g];
   }
+  for (std::size_t k = 0; k < list.far_grain.size(); ++k) {
+    const std::int32_t g = list.far_grain[k], p = list.far_pair[k];
+    fx[g] += list.fx[p];
+    fy[g] += list.fy[p];
+    if (params_.friction) torque[g] += list.ft[p];
+  }
+  for (std::size_t g = 0; g < n; ++g) torque[g] *= -grains.radius[g];
 }
 
 void Simulation::full_step_velocities(AlignedVector<double>& vx, AlignedVector<double>& vy,
