@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -280,6 +281,14 @@ StaticBounds static_bounds(double extent, double coordinate_error) {
   bounds.incircle =
       (kIncircleErrorBound * 12.0 * (m * m) * (m * m) + 12.0 * m * m * q + 3.0 * q * q) *
       kBoundSlack;
+  // See CircleCoefficients: gamma_11 times 12 m^4, the coordinate-error term, and the underflow
+  // term. Beyond m = 2^200 a product could overflow on the way to a finite bound, so nothing is
+  // certified there (every test goes to the exact stage).
+  constexpr double kCircleErrorBound = (11.0 + 122.0 * kUnitRoundoff) * kUnitRoundoff;
+  bounds.circle = (kCircleErrorBound * 12.0 * (m * m) * (m * m) + 12.0 * m * m * q + 3.0 * q * q +
+                   0x1p-1070 * std::max(1.0, m * m)) *
+                  kBoundSlack;
+  if (!(m <= 0x1p200 && delta <= 0x1p200)) bounds.circle = std::numeric_limits<double>::infinity();
   return bounds;
 }
 

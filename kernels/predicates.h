@@ -68,8 +68,59 @@ inline double incircle_determinant(Point2 a, Point2 b, Point2 c, Point2 d) {
 struct StaticBounds {
   double orient;
   double incircle;
+  double circle;  ///< for `CircleCoefficients::test`
 };
 StaticBounds static_bounds(double extent, double coordinate_error);
+
+/// The in-circle test of one triangle, prepared once so that each query costs ~10 flops and no
+/// division. Relative to the apex a, with B = b - a and C = c - a (a, b, c counter-clockwise) and
+/// P = p - a for the query p:
+///
+///   incircle(a, b, c, p) = P_x G + P_y F - |P|^2 D,
+///   D = B_x C_y - B_y C_x,  G = C_y |B|^2 - B_y |C|^2,  F = B_x |C|^2 - C_x |B|^2,
+///
+/// the cofactor expansion of the 3x3 in-circle determinant of the rows (B, |B|^2), (C, |C|^2),
+/// (P, |P|^2) along its last row, with the sign that makes "p inside" positive. (G, F) is 2 D times
+/// the circumcenter minus a, so the value is D (R^2 - |p - center|^2).
+///
+/// Error bound. Every input is a double, so each difference is one rounding of an exact value.
+/// Write each floating-point operation as exact(1 + delta), |delta| <= u = 2^-53. Expanding the
+/// evaluation tree below into monomials of the exact differences (px cy bx bx, ...), each monomial
+/// collects one factor (1 + delta) per rounding on its path to the result: a difference 1, a
+/// square 3 (two differences and the product), a lift 4, D 4, G and F 7 (a difference, a lift,
+/// the product, the subtraction), px G and py F 9, their sum 10, |P|^2 D 9, the final subtraction
+/// 11. So the computed value is sum_i t_i (1 + theta_i), |theta_i| <= gamma_11 = 11u / (1 - 11u)
+/// < (11 + 122u) u, and it is off the exact value by at most gamma_11 sum_i |t_i| (Higham, Accuracy
+/// and Stability of Numerical Algorithms, 2002, section 3.1). The same expansion with absolute
+/// values is
+///   sum_i |t_i| = |P_x| (|C_y| |B|^2 + |B_y| |C|^2) + |P_y| (|B_x| |C|^2 + |C_x| |B|^2)
+///               + |P|^2 (|B_x C_y| + |B_y C_x|),
+/// at most 4 m^4 + 4 m^4 + 4 m^4 = 12 m^4 when every exact coordinate difference (the query's
+/// included) is at most m. Contraction into fused multiply-adds (which the build disables, see the
+/// CMake ISO mode, but which the bound survives) only removes roundings. Underflow adds an absolute
+/// error |eta| <= 2^-1075 per product instead of the relative one; carried through the later
+/// products (by factors of at most 2 m^2, 2 m, or 1) these total at most (16 m^2 + 4 m + 3) 2^-1075
+/// < 2^-1070 max(1, m^2) (and also cover the underflow of the bound's own arithmetic). The
+/// coordinate-error term (for rounded periodic images) is that of `incircle_sign_filtered`, which
+/// bounds the change of the exact polynomial, whichever way it is evaluated. `static_bounds` sums
+/// the three; a computed value beyond it has the exact sign of incircle(a, b, c, p).
+struct CircleCoefficients {
+  double d, g, f;
+
+  /// Prepares the test of triangle (apex, apex + b, apex + c), given the differences to the apex
+  /// and their lifts |b|^2, |c|^2, each computed as `difference` and `lift` do.
+  static CircleCoefficients make(double bx, double by, double blift, double cx, double cy,
+                                 double clift) {
+    return {bx * cy - by * cx, cy * blift - by * clift, bx * clift - cx * blift};
+  }
+  static double lift(double x, double y) { return x * x + y * y; }
+
+  /// incircle(apex, b, c, p) in floating point; its sign is exact when beyond the bound.
+  double test(Point2 apex, Point2 p) const {
+    const double px = p.x - apex.x, py = p.y - apex.y;
+    return (px * g + py * f) - lift(px, py) * d;
+  }
+};
 
 /// Twice the signed area of triangle (a, b, c): positive when a, b, c turn counter-clockwise,
 /// negative when clockwise, zero when collinear. The sign is exact; the magnitude approximate.

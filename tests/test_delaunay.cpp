@@ -108,7 +108,10 @@ void expect_planar_delaunay(const Delaunay2D& dt, const Points& p) {
       const std::int32_t u = neighbors[t][k];
       if (u < 0) {
         ++hull_edges;
-        hull_area += 0.5 * (p.x[a] * p.y[b] - p.x[b] * p.y[a]);
+        // Relative to point 0 (the shoelace sum is translation invariant), so that sets far
+        // from the origin do not cancel away their area.
+        hull_area +=
+            0.5 * ((p.x[a] - p.x[0]) * (p.y[b] - p.y[0]) - (p.x[b] - p.x[0]) * (p.y[a] - p.y[0]));
         for (std::size_t q = 0; q < p.size(); ++q) {
           ASSERT_GE(orient2d(p[a], p[b], p[q]), 0.0) << "hull edge with a point beyond it";
         }
@@ -213,6 +216,71 @@ TEST(Delaunay2D, ThousandsOfCocircularPointsAroundTheirCentre) {
   dt.triangulate(p.x, p.y);
   ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, p));
   EXPECT_EQ(dt.triangles().size(), p.size() - 1);  // a fan of the polygon around the centre
+}
+
+// Rings of points a few ulps off concentric circles, far from the origin, with their centre:
+// nearly every in-circle test of a ring's points is near-cocircular, so the prepared circle filter
+// must abstain and the exact stage decide.
+Points rings_off_by_ulps(double offset, double radius, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int> ulps(1, 4);
+  std::bernoulli_distribution up(0.5);
+  const auto nudge = [&](double v) {
+    const double direction = up(rng) ? INFINITY : -INFINITY;
+    for (int k = ulps(rng); k > 0; --k) v = std::nextafter(v, direction);
+    return v;
+  };
+  Points p;
+  for (int ring = 1; ring <= 3; ++ring) {
+    for (int k = 0; k < 240; ++k) {
+      const double t = 2.0 * M_PI * k / 240.0;
+      p.add(nudge(offset + ring * radius * std::cos(t)),
+            nudge(offset + ring * radius * std::sin(t)));
+    }
+  }
+  p.add(offset, offset);
+  return p;
+}
+
+TEST(Delaunay2D, PointsAFewUlpsOffCirclesFarFromTheOrigin) {
+  for (const double offset : {0.0, 1e6 + 0.25, -3.5e7}) {
+    for (const double radius : {1e-3, 1.0, 100.0}) {
+      const Points p = rings_off_by_ulps(offset, radius, 11);
+      Delaunay2D dt;
+      dt.triangulate(p.x, p.y);
+      ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, p)) << offset << " " << radius;
+    }
+  }
+}
+
+std::set<std::pair<std::int32_t, std::int32_t>> edge_set(const Delaunay2D& dt) {
+  std::set<std::pair<std::int32_t, std::int32_t>> edges;
+  for (const auto& t : dt.triangles()) {
+    for (int k = 0; k < 3; ++k) {
+      edges.insert({std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3])});
+    }
+  }
+  return edges;
+}
+
+// Scaling by a power of two changes no predicate's sign, so the triangulation must not change,
+// from tiny triangles to huge ones (beyond 2^200 the prepared filter certifies nothing and every
+// in-circle test is exact).
+TEST(Delaunay2D, SameTriangulationAtTinyAndHugeScales) {
+  Points base = clustered_points(600, 12);
+  const Points lattice = rings_off_by_ulps(0.5, 0.01, 13);
+  for (std::size_t i = 0; i < lattice.size(); ++i) base.add(lattice.x[i], lattice.y[i]);
+  Delaunay2D reference;
+  reference.triangulate(base.x, base.y);
+  ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(reference, base));
+  const auto expected = edge_set(reference);
+  for (const double scale : {0x1p-100, 0x1p-30, 0x1p40, 0x1p180, 0x1p210}) {
+    Points scaled;
+    for (std::size_t i = 0; i < base.size(); ++i) scaled.add(base.x[i] * scale, base.y[i] * scale);
+    Delaunay2D dt;
+    dt.triangulate(scaled.x, scaled.y);
+    EXPECT_TRUE(edge_set(dt) == expected) << scale;
+  }
 }
 
 TEST(Delaunay2D, CollinearRowsAndDuplicates) {

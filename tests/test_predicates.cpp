@@ -3,6 +3,7 @@
 // sign wrong, plus sign symmetries and exact zeros.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -327,6 +328,162 @@ TEST(SumPointPredicates, IncircleOfTranslatedCocircularPoints) {
   if (expected == 0) {
     EXPECT_EQ(filtered, 0);
   }
+}
+
+// The prepared circle test as the triangulation runs it (apex c, the static bound for `extent`):
+// the certified sign, or 0 when the filter leaves the case to the exact stage.
+int circle_filter(Point2 a, Point2 b, Point2 c, Point2 d, double extent) {
+  using predicates::CircleCoefficients;
+  const double bx = a.x - c.x, by = a.y - c.y, cx = b.x - c.x, cy = b.y - c.y;
+  const CircleCoefficients circle = CircleCoefficients::make(
+      bx, by, CircleCoefficients::lift(bx, by), cx, cy, CircleCoefficients::lift(cx, cy));
+  const double s = circle.test(c, d);
+  const double bound = predicates::static_bounds(extent, 0.0).circle;
+  return s > bound ? 1 : (s < -bound ? -1 : 0);
+}
+
+// The largest coordinate difference among the points, rounded up, as the triangulation takes it.
+double extent_of(const std::vector<Point2>& points) {
+  double lo_x = points[0].x, hi_x = lo_x, lo_y = points[0].y, hi_y = lo_y;
+  for (const Point2 p : points) {
+    lo_x = std::min(lo_x, p.x);
+    hi_x = std::max(hi_x, p.x);
+    lo_y = std::min(lo_y, p.y);
+    hi_y = std::max(hi_y, p.y);
+  }
+  return std::nextafter(std::max(hi_x - lo_x, hi_y - lo_y), INFINITY);
+}
+
+// Checks the filter on (a, b, c, d) with each corner as the apex: wherever it decides, the sign is
+// the exact one. Counts the decided cases.
+struct FilterCount {
+  long decided = 0, total = 0;
+};
+void expect_filter_agrees(Point2 a, Point2 b, Point2 c, Point2 d, double extent, int expected,
+                          FilterCount& count) {
+  const Point2 rotations[3][3] = {{a, b, c}, {b, c, a}, {c, a, b}};
+  for (const auto& r : rotations) {
+    const int s = circle_filter(r[0], r[1], r[2], d, extent);
+    ++count.total;
+    if (s == 0) continue;
+    ++count.decided;
+    ASSERT_EQ(s, expected) << a.x << " " << a.y << " | " << b.x << " " << b.y << " | " << c.x << " "
+                           << c.y << " | " << d.x << " " << d.y;
+  }
+}
+
+TEST(CircleFilter, MatchesTheDeterminantOnEasyCases) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  FilterCount count;
+  for (int trial = 0; trial < 20000; ++trial) {
+    Point2 a{u(rng), u(rng)}, b{u(rng), u(rng)};
+    const Point2 c{u(rng), u(rng)}, d{u(rng), u(rng)};
+    const double turn = orient2d(a, b, c);
+    if (turn == 0.0) continue;
+    if (turn < 0.0) std::swap(a, b);
+    ASSERT_NO_FATAL_FAILURE(
+        expect_filter_agrees(a, b, c, d, 1.0, sign(incircle(a, b, c, d)), count));
+  }
+  // Random points are nearly always decided: the filter earns its place.
+  EXPECT_GT(count.decided, count.total * 999 / 1000);
+}
+
+// The ulp grid of Incircle.ExactNearACocircularPoint: d walks around a point of the circle.
+TEST(CircleFilter, ExactNearACocircularPoint) {
+  const Point2 a{24.5, 0.5}, b{12.5, 12.5}, c{12.5, -11.5};
+  FilterCount count;
+  for (int i = -64; i < 64; ++i) {
+    for (int j = -64; j < 64; ++j) {
+      const Point2 d{0.5 + i * 0x1p-53, 0.5 + j * 0x1p-53};
+      const int expected = reference_incircle(a, b, c, d);
+      ASSERT_NO_FATAL_FAILURE(expect_filter_agrees(a, b, c, d, 24.0, expected, count));
+    }
+  }
+  EXPECT_LT(count.decided, count.total);  // the family is hard: the filter must abstain
+}
+
+// Four points on a circle, each coordinate moved 0-4 ulps off it, for small and large circles far
+// from and near the origin, and tiny and huge scales (powers of two, so that the exact sign of the
+// unscaled points is the reference even where the scaled ones leave the exact stage's domain).
+TEST(CircleFilter, PointsAFewUlpsOffACircle) {
+  std::mt19937_64 rng(6);
+  std::uniform_real_distribution<double> angle(0.0, 2.0 * M_PI);
+  std::uniform_int_distribution<int> ulps(-4, 4);
+  const auto nudge = [&](double v) {
+    for (int k = ulps(rng); k != 0; k += k > 0 ? -1 : 1) {
+      v = std::nextafter(v, k > 0 ? INFINITY : -INFINITY);
+    }
+    return v;
+  };
+  const double offsets[] = {0.0, 1e6, -3.25e7};
+  const double radii[] = {1e-3, 1.0, 1e3};
+  const double scales[] = {0x1p-600, 0x1p-200, 1.0, 0x1p150, 0x1p300};
+  FilterCount count;
+  long decided_at_scale[5] = {};
+  for (const double offset : offsets) {
+    for (const double radius : radii) {
+      for (int trial = 0; trial < 3000; ++trial) {
+        Point2 p[4];
+        for (Point2& q : p) {
+          const double t = angle(rng);
+          q = {nudge(offset + radius * std::cos(t)),
+               nudge(offset + 0.5 * radius + radius * std::sin(t))};
+        }
+        const double turn = orient2d(p[0], p[1], p[2]);
+        if (turn == 0.0) continue;
+        if (turn < 0.0) std::swap(p[0], p[1]);
+        const int expected = sign(incircle(p[0], p[1], p[2], p[3]));
+        for (int k = 0; k < 5; ++k) {
+          Point2 s[4];
+          for (int m = 0; m < 4; ++m) s[m] = {p[m].x * scales[k], p[m].y * scales[k]};
+          const double extent = extent_of({s[0], s[1], s[2], s[3]});
+          const long before = count.decided;
+          ASSERT_NO_FATAL_FAILURE(
+              expect_filter_agrees(s[0], s[1], s[2], s[3], extent, expected, count));
+          decided_at_scale[k] += count.decided - before;
+        }
+      }
+    }
+  }
+  EXPECT_GT(count.decided, 0);
+  EXPECT_LT(count.decided, count.total / 2);  // the family is hard: mostly left to the exact stage
+  EXPECT_EQ(decided_at_scale[4], 0);          // beyond 2^200 nothing is certified
+  EXPECT_GT(decided_at_scale[1], 0);
+  EXPECT_GT(decided_at_scale[3], 0);
+}
+
+// Every quadruple of a small square lattice, near the origin and far from it: the filter never
+// certifies an exact tie (four corners of a rectangle) and agrees everywhere else.
+TEST(CircleFilter, SquareLatticeQuadruples) {
+  for (const double offset : {0.0, 1e6 + 0.5, 0x1p52}) {
+    std::vector<Point2> lattice;
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) lattice.push_back({offset + i, offset - j});
+    }
+    const double extent = extent_of(lattice);
+    FilterCount count;
+    for (const Point2 a : lattice) {
+      for (const Point2 b : lattice) {
+        for (const Point2 c : lattice) {
+          if (orient2d(a, b, c) <= 0.0) continue;
+          for (const Point2 d : lattice) {
+            const int expected = sign(incircle(a, b, c, d));
+            ASSERT_NO_FATAL_FAILURE(expect_filter_agrees(a, b, c, d, extent, expected, count));
+          }
+        }
+      }
+    }
+    EXPECT_GT(count.decided, 0);
+  }
+}
+
+// The infinite vertex's NaN corners make every coefficient, and so the test, NaN: never decided.
+TEST(CircleFilter, NanCornersAreNeverDecided) {
+  const Point2 nowhere{NAN, NAN}, a{0.0, 0.0}, b{1.0, 0.0}, q{0.2, 0.3};
+  EXPECT_EQ(circle_filter(nowhere, a, b, q, 1.0), 0);
+  EXPECT_EQ(circle_filter(a, nowhere, b, q, 1.0), 0);
+  EXPECT_EQ(circle_filter(a, b, nowhere, q, 1.0), 0);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <array>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -80,9 +81,7 @@ void TriangulationCore::triangulate(const Geometry& geometry) {
   // n points make 2n - 2 triangles including the infinite ones; cavity slots are reused.
   const std::size_t max_triangles = 2 * n + 2;
   reserve_with_headroom(triangles_, max_triangles);
-  reserve_with_headroom(vertices_, max_triangles);
   if (triangles_.size() < max_triangles) triangles_.resize(max_triangles);
-  if (vertices_.size() < max_triangles) vertices_.resize(max_triangles);
   const std::size_t hint_cells = cells.size() == n ? cell_count : 0;
   reserve_with_headroom(cell_triangle_, hint_cells);
   cell_triangle_.assign(hint_cells, -1);
@@ -93,8 +92,9 @@ void TriangulationCore::triangulate(const Geometry& geometry) {
     pending_.resize(kInitialScratch);
   }
   if (!start(geometry)) return;
-  const std::int32_t first = vertices_[0].index[0], second = vertices_[0].index[1];
-  const std::int32_t third = vertices_[0].index[2];
+  const std::int32_t first = triangles_[0].vertices.index[0],
+                     second = triangles_[0].vertices.index[1];
+  const std::int32_t third = triangles_[0].vertices.index[2];
   for (std::size_t i = 0; i < n; ++i) {
     const auto p = static_cast<std::int32_t>(i);
     if (p != first && p != second && p != third) insert(geometry, p);
@@ -125,10 +125,11 @@ bool TriangulationCore::start(const Geometry& geometry) {
                                      {handle(2, 1), handle(1, 0), handle(0, 2)}};
   for (int t = 0; t < 4; ++t) {
     for (int k = 0; k < 3; ++k) {
-      vertices_[t].index[k] = v[t][k];
+      triangles_[t].vertices.index[k] = v[t][k];
       triangles_[t].corner[k] = v[t][k] == kInfinite ? kNowhere : points[v[t][k]];
       triangles_[t].across[k] = across[t][k];
     }
+    triangles_[t].circle = circle_of(triangles_[t]);
   }
   triangle_count_ = 4;
   last_triangle_ = 0;
@@ -189,7 +190,7 @@ std::int32_t TriangulationCore::locate(const Geometry& geometry, std::int32_t p,
         for (int m = 0; m < 3; ++m) {
           const Point2 corner = tri.corner[m];
           if (corner.x == q.x && corner.y == q.y) {
-            duplicate = vertices_[t].index[m];
+            duplicate = triangles_[t].vertices.index[m];
             return -1;
           }
         }
@@ -205,7 +206,8 @@ template <class Geometry>
 int TriangulationCore::exit_edge(const Geometry& geometry, std::int32_t t, std::int32_t p) const {
   // The filter left some edge undecided: an edge with p strictly beyond it, exactly, or -1.
   for (int k = 0; k < 3; ++k) {
-    if (geometry.orient(vertices_[t].index[kNext[k]], vertices_[t].index[kNext[k + 1]], p) < 0) {
+    if (geometry.orient(triangles_[t].vertices.index[kNext[k]],
+                        triangles_[t].vertices.index[kNext[k + 1]], p) < 0) {
       return k;
     }
   }
@@ -241,8 +243,8 @@ int TriangulationCore::tie_break(const Geometry& geometry, std::int32_t a, std::
 template <class Geometry>
 bool TriangulationCore::undecided_conflict(const Geometry& geometry, std::int32_t t,
                                            std::int32_t p) const {
-  const std::int32_t a = vertices_[t].index[0], b = vertices_[t].index[1];
-  const std::int32_t c = vertices_[t].index[2];
+  const std::int32_t a = triangles_[t].vertices.index[0], b = triangles_[t].vertices.index[1];
+  const std::int32_t c = triangles_[t].vertices.index[2];
   if ((a | b | c) >= 0) {
     const int s = geometry.incircle_slow(a, b, c, p);
     if (s != 0) return s > 0;
@@ -257,13 +259,31 @@ bool TriangulationCore::undecided_conflict(const Geometry& geometry, std::int32_
   return strictly_between(points[p], points[u], points[w]);
 }
 
+predicates::CircleCoefficients TriangulationCore::circle_of(const Triangle& tri) {
+  // The same operations as the fan in insert(), which shares the lifts between neighbors: the
+  // results are bit-identical.
+  const Point2 apex = tri.corner[2];
+  const double bx = tri.corner[0].x - apex.x, by = tri.corner[0].y - apex.y;
+  const double cx = tri.corner[1].x - apex.x, cy = tri.corner[1].y - apex.y;
+  return predicates::CircleCoefficients::make(bx, by, predicates::CircleCoefficients::lift(bx, by),
+                                              cx, cy, predicates::CircleCoefficients::lift(cx, cy));
+}
+
+bool TriangulationCore::circle_is_current(const Triangle& tri) {
+  // Bitwise, so that the NaN circles of infinite triangles compare equal too.
+  const predicates::CircleCoefficients fresh = circle_of(tri);
+  return std::memcmp(&fresh, &tri.circle, sizeof fresh) == 0;
+}
+
 template <class Geometry>
 inline bool TriangulationCore::in_conflict(const Geometry& geometry, double bound,
                                            const Triangle& tri, std::int32_t t, Point2 q,
                                            std::int32_t p) const {
-  // The static filter on the carried coordinates decides almost always; NaN corners (infinite
-  // triangles) and near-cocircular cases fall through to the exact path.
-  const double s = predicates::incircle_determinant(tri.corner[0], tri.corner[1], tri.corner[2], q);
+  // The static filter on the triangle's prepared circle decides almost always; NaN corners
+  // (infinite triangles, whose coefficients are NaN too) and near-cocircular cases fall through to
+  // the exact path.
+  assert(circle_is_current(tri));
+  const double s = tri.circle.test(tri.corner[2], q);
   if (s > bound) return true;
   if (s < -bound) return false;
   [[unlikely]] return undecided_conflict(geometry, t, p);
@@ -291,7 +311,6 @@ void TriangulationCore::insert(const Geometry& geometry, std::int32_t p) {
   // Raw pointers: nothing below reallocates these arrays but grow_scratch(), after which they are
   // fetched again; the compiler cannot know that.
   Triangle* const triangles = triangles_.data();
-  TriangleVertices* const vertices = vertices_.data();
   const Point2 q = points[p];
   std::int32_t* slots = slots_.data();
   std::int32_t* pending = pending_.data();
@@ -319,7 +338,7 @@ void TriangulationCore::insert(const Geometry& geometry, std::int32_t p) {
   //
   // Capacity: at most f + 2 edges are pending and f + 2 slots listed; the arrays grow before a
   // triangle joins that would overflow either (slots_limit: the last slot the list may end before).
-  const double incircle_bound = geometry.bounds.incircle;  // stores below could alias it
+  const double circle_bound = geometry.bounds.circle;  // stores below could alias it
   std::int32_t* slots_end = slots + 3;
   const std::int32_t* slots_limit = slots + slots_.size() - 1;
   std::int32_t* pending_top = pending + 3;
@@ -336,20 +355,21 @@ void TriangulationCore::insert(const Geometry& geometry, std::int32_t p) {
   // (infinite) corners fail both comparisons.
   const Point2 ahead = static_cast<std::size_t>(p) + 1 < points.size() ? points[p + 1] : q;
   const double ahead_x = ahead.x - q.x, ahead_y = ahead.y - q.y;
-  const auto side = [&](Point2 corner) {
-    return (corner.x - q.x) * ahead_y - (corner.y - q.y) * ahead_x;
-  };
   std::int32_t facing = -1;
 
+  // Each new triangle (a, b, p) gets its circle with apex p once b is known. The differences of a
+  // boundary vertex to p and its lift serve both triangles it is a corner of.
   const std::int32_t* fan = slots;  // the slot of the next boundary edge
   std::int32_t first = -1, previous = -1;
   double previous_side = 0.0;
+  double previous_x = 0.0, previous_y = 0.0, previous_lift = 0.0;
+  double first_x = 0.0, first_y = 0.0, first_lift = 0.0;
   do {
     const std::int32_t outside = *--pending_top;
     const std::int32_t beyond = outside >> 2;
     const int slot = outside & 3;  // the edge, opposite this vertex of `beyond`
     Triangle& tri = triangles[beyond];
-    if (in_conflict(geometry, incircle_bound, tri, beyond, q, p)) {
+    if (in_conflict(geometry, circle_bound, tri, beyond, q, p)) {
       if (slots_end > slots_limit) [[unlikely]] {
         const std::ptrdiff_t fan_used = fan - slots, slots_used = slots_end - slots;
         const std::ptrdiff_t pending_used = pending_top - pending;
@@ -371,29 +391,39 @@ void TriangulationCore::insert(const Geometry& geometry, std::int32_t p) {
     // A boundary edge: seen from the kept triangle it runs b -> a, so a is its vertex slot + 2.
     const int start = kNext[slot + 1];
     const Point2 corner = tri.corner[start];
-    const std::int32_t from = vertices[beyond].index[start];
+    const std::int32_t from = triangles[beyond].vertices.index[start];
     const std::int32_t id = *fan++;
     Triangle& t = triangles[id];
     t.corner[0] = corner;
     t.corner[2] = q;
     t.across[1] = handle(previous, 0);  // the first one's is set at the end
     t.across[2] = outside;
-    vertices[id].index[0] = from;
-    vertices[id].index[2] = p;
+    triangles[id].vertices.index[0] = from;
+    triangles[id].vertices.index[2] = p;
     tri.across[slot] = handle(id, 2);
-    const double from_side = side(corner);
+    const double from_x = corner.x - q.x, from_y = corner.y - q.y;
+    const double from_lift = predicates::CircleCoefficients::lift(from_x, from_y);
+    const double from_side = from_x * ahead_y - from_y * ahead_x;
     if (previous >= 0) {
       // Finish the previous triangle (a, b, p): b is this edge's start.
       Triangle& finished = triangles[previous];
       finished.corner[1] = corner;
       finished.across[0] = handle(id, 1);
-      vertices[previous].index[1] = from;
+      triangles[previous].vertices.index[1] = from;
+      triangles[previous].circle = predicates::CircleCoefficients::make(
+          previous_x, previous_y, previous_lift, from_x, from_y, from_lift);
       facing = previous_side >= 0.0 && from_side < 0.0 ? previous : facing;
     } else {
       first = id;
+      first_x = from_x;
+      first_y = from_y;
+      first_lift = from_lift;
     }
     previous = id;
     previous_side = from_side;
+    previous_x = from_x;
+    previous_y = from_y;
+    previous_lift = from_lift;
   } while (pending_top != pending);
   assert(fan == slots_end);  // f + 2 edges took the f cavity slots and two new ones
   // The last triangle ends where the first starts.
@@ -401,13 +431,15 @@ void TriangulationCore::insert(const Geometry& geometry, std::int32_t p) {
   const Triangle& first_triangle = triangles[first];
   last.corner[1] = first_triangle.corner[0];
   last.across[0] = handle(first, 1);
-  vertices[previous].index[1] = vertices[first].index[0];
+  triangles[previous].vertices.index[1] = triangles[first].vertices.index[0];
   triangles[first].across[1] = handle(previous, 0);
-  facing = previous_side >= 0.0 && side(first_triangle.corner[0]) < 0.0 ? previous : facing;
+  triangles[previous].circle = predicates::CircleCoefficients::make(
+      previous_x, previous_y, previous_lift, first_x, first_y, first_lift);
+  facing = previous_side >= 0.0 && first_x * ahead_y - first_y * ahead_x < 0.0 ? previous : facing;
   if (facing < 0) {
     // No finite wedge holds the next point (p is on the hull, or the last point): any finite one.
     for (const std::int32_t* s = slots; s != slots_end; ++s) {
-      const TriangleVertices& v = vertices[*s];
+      const TriangleVertices& v = triangles[*s].vertices;
       if ((v.index[0] | v.index[1]) >= 0) {
         facing = *s;
         break;

@@ -2,12 +2,18 @@
 // Bowyer–Watson insertion shared by the planar (`Delaunay2D`) and periodic (`PeriodicDelaunay`)
 // triangulations. Internal to src/analysis.
 //
-// Triangles live in one flat array of 64-byte records, one cache line each: the coordinates of the
-// three vertices (counter-clockwise), and for each edge k (opposite vertex k) an edge handle 4 u +
-// m meaning "triangle u, where this edge is opposite u's vertex m", so crossing an edge needs no
-// search. Carrying the coordinates saves the walk and the cavity search a dependent load per
-// triangle, which is what their time goes to once the triangulation outgrows L1. The vertex indices
-// sit in a parallel array, read only when a triangle changes or a test is undecided.
+// Triangles live in one flat array of 128-byte records, two cache lines each. The first holds what
+// the walk reads: the coordinates of the three vertices (counter-clockwise), and for each edge k
+// (opposite vertex k) an edge handle 4 u + m meaning "triangle u, where this edge is opposite u's
+// vertex m", so crossing an edge needs no search. The second holds the prepared in-circle test
+// (predicates::CircleCoefficients, apex at vertex 2) and the vertex indices. Carrying the
+// coordinates saves the walk and the cavity search a dependent load per triangle, which is what
+// their time goes to once the triangulation outgrows L1; carrying the circle turns each of the ~9
+// in-circle tests of an insertion into ~10 flops, paid for by ~6 new circles per insertion; one
+// record instead of parallel arrays saves the address arithmetic of each (measured on the
+// benchmark frame: 1369 instead of 1489 instructions per point, and 1-3 % less time, than 64-byte
+// records with parallel vertex and circle arrays; those alone gained 1 % in instructions, nothing
+// in time).
 //
 // The convex hull is closed by triangles through one infinite vertex (index kInfinite, stored with
 // NaN coordinates so that every filter on it fails and the exact path sees it), so every triangle
@@ -157,26 +163,31 @@ class TriangulationCore {
 
   std::size_t triangle_count() const { return triangle_count_; }
   /// Vertex k of triangle t (counter-clockwise), or kInfinite.
-  std::int32_t vertex(std::int32_t t, int k) const { return vertices_[t].index[k]; }
+  std::int32_t vertex(std::int32_t t, int k) const { return triangles_[t].vertices.index[k]; }
   /// The stored coordinates of vertex k of triangle t (NaN for the infinite vertex).
   Point2 corner(std::int32_t t, int k) const { return triangles_[t].corner[k]; }
   /// The triangle across the edge opposite vertex k of triangle t.
   std::int32_t neighbor(std::int32_t t, int k) const { return triangles_[t].across[k] >> 2; }
   bool is_infinite(std::int32_t t) const {
-    const TriangleVertices& v = vertices_[t];
+    const TriangleVertices& v = triangles_[t].vertices;
     return (v.index[0] | v.index[1] | v.index[2]) < 0;
   }
 
  private:
-  struct alignas(64) Triangle {
-    Point2 corner[3];        // vertex coordinates; NaN for the infinite vertex
-    std::int32_t across[3];  // edge handles, see above
-    std::int32_t unused;     // pads the record to one cache line
-  };
-  static_assert(sizeof(Triangle) == 64);
   struct TriangleVertices {
     std::int32_t index[3];
   };
+  struct alignas(64) Triangle {
+    // First cache line: the walk's.
+    Point2 corner[3];        // vertex coordinates; NaN for the infinite vertex
+    std::int32_t across[3];  // edge handles, see above
+    std::int32_t unused;
+    // Second: written with the corners (only a new triangle gets corners), so never stale.
+    predicates::CircleCoefficients circle;  // NaN for an infinite triangle
+    TriangleVertices vertices;
+    std::int32_t unused_too[7];
+  };
+  static_assert(sizeof(Triangle) == 128);
 
   template <class Geometry>
   bool start(const Geometry& geometry);
@@ -194,6 +205,10 @@ class TriangulationCore {
   template <class Geometry>
   bool in_conflict(const Geometry& geometry, double bound, const Triangle& tri, std::int32_t t,
                    Point2 q, std::int32_t p) const;
+  /// The circle test of a triangle from its corners (apex: corner 2), NaN if it is infinite.
+  static predicates::CircleCoefficients circle_of(const Triangle& tri);
+  /// Whether a triangle's stored circle is the one its corners make (for assertions).
+  static bool circle_is_current(const Triangle& tri);
   void grow_scratch();
   template <class Geometry>
   bool undecided_conflict(const Geometry& geometry, std::int32_t t, std::int32_t p) const;
@@ -201,9 +216,8 @@ class TriangulationCore {
   int tie_break(const Geometry& geometry, std::int32_t a, std::int32_t b, std::int32_t c,
                 std::int32_t d) const;
 
-  // [0, triangle_count_) in use; vertices_ runs parallel to triangles_.
+  // [0, triangle_count_) in use.
   Buffer<Triangle> triangles_;
-  Buffer<TriangleVertices> vertices_;
   std::size_t triangle_count_ = 0;
   // Scratch of one insertion, of one length (doubled, rarely, when a cavity could outgrow it):
   // the slots the new triangles take (two new ones, then the cavity's), and the stack of edges

@@ -95,6 +95,30 @@ TEST(DelaunayAgainstCgal, ClusteredPlanarSet) {
   ASSERT_NO_FATAL_FAILURE(expect_same_planar_edges(x, y));
 }
 
+// Points 1-4 ulps off concentric circles at a large offset: nearly every in-circle test is
+// near-cocircular (the prepared filter abstains, the exact stage decides), none exactly so.
+TEST(DelaunayAgainstCgal, PointsAFewUlpsOffCircles) {
+  std::mt19937_64 rng(23);
+  std::uniform_int_distribution<int> ulps(1, 4);
+  std::bernoulli_distribution up(0.5);
+  const auto nudge = [&](double v) {
+    const double direction = up(rng) ? INFINITY : -INFINITY;
+    for (int k = ulps(rng); k > 0; --k) v = std::nextafter(v, direction);
+    return v;
+  };
+  for (const double offset : {1e6 + 0.25, -3.5e7}) {
+    std::vector<double> x, y;
+    for (int ring = 1; ring <= 20; ++ring) {
+      for (int k = 0; k < 200; ++k) {
+        const double t = 2.0 * M_PI * k / 200.0;
+        x.push_back(nudge(offset + ring * std::cos(t)));
+        y.push_back(nudge(offset + ring * std::sin(t)));
+      }
+    }
+    ASSERT_NO_FATAL_FAILURE(expect_same_planar_edges(x, y)) << offset;
+  }
+}
+
 // The lowest (grain, j, i) vertex of a triangle, as our kept rule orders them.
 std::tuple<int, int, int> image_key(const PeriodicImage& image) {
   return {image.grain, image.j, image.i};
