@@ -267,6 +267,25 @@ GrainForce engine_grain_forces(const NeighborList& l, std::size_t n, bool fricti
   return g;
 }
 
+/// The plain per-grain sums, one pair at a time in list order: force on each grain and the sum of
+/// the tangential forces of its pairs (its torque is -R times that).
+GrainForce plain_grain_forces(const NeighborList& l, std::size_t n, bool friction) {
+  GrainForce sums{std::vector<double>(n, 0.0), std::vector<double>(n, 0.0),
+                  std::vector<double>(n, 0.0)};
+  for (std::size_t p = 0; p < l.pairs(); ++p) {
+    const std::size_t i = l.pair_i[p], j = l.pair_j[p];
+    sums.fx[j] += l.fx[p];
+    sums.fy[j] += l.fy[p];
+    sums.fx[i] -= l.fx[p];
+    sums.fy[i] -= l.fy[p];
+    if (friction) {
+      sums.ft[i] += l.ft[p];
+      sums.ft[j] += l.ft[p];
+    }
+  }
+  return sums;
+}
+
 TEST(KernelReference, SegmentSumsMatchPlainForceSums) {
   // The pair pass's per-grain sums (within force segments) and the far list together give each
   // grain its whole pair force, as a plain loop over the pairs does.
@@ -276,19 +295,11 @@ TEST(KernelReference, SegmentSumsMatchPlainForceSums) {
     const NeighborList& l = sim.list;
     const std::size_t n = sim.grains.size();
     ASSERT_GT(n, kForceSegment) << "the scene must span more than one segment";
-    std::vector<double> fx(n, 0.0), fy(n, 0.0), ft(n, 0.0);
+    const GrainForce plain = plain_grain_forces(l, n, friction);
+    const std::vector<double>&fx = plain.fx, &fy = plain.fy, &ft = plain.ft;
     std::size_t crossing = 0;
     for (std::size_t p = 0; p < l.pairs(); ++p) {
-      const std::size_t i = l.pair_i[p], j = l.pair_j[p];
-      fx[j] += l.fx[p];
-      fy[j] += l.fy[p];
-      fx[i] -= l.fx[p];
-      fy[i] -= l.fy[p];
-      if (friction) {
-        ft[i] += l.ft[p];
-        ft[j] += l.ft[p];
-      }
-      crossing += i / kForceSegment != j / kForceSegment ? 1 : 0;
+      crossing += l.pair_i[p] / kForceSegment != l.pair_j[p] / kForceSegment ? 1 : 0;
     }
     ASSERT_GT(crossing, 10u) << "the scene must have pairs between segments";
     EXPECT_EQ(l.far_grain.size(), crossing);
@@ -380,18 +391,8 @@ TEST(KernelReference, GrainPassMatchesScalarLeapfrog) {
     const Grains& g0 = start.grains;
     const NeighborList& l = start.list;
     const LeesEdwardsBox& box = start.box;
-    std::vector<double> fx(g0.size(), 0.0), fy(g0.size(), 0.0), torque(g0.size(), 0.0);
-    for (std::size_t p = 0; p < l.pairs(); ++p) {
-      const std::size_t i = l.pair_i[p], j = l.pair_j[p];
-      fx[j] += l.fx[p];
-      fy[j] += l.fy[p];
-      fx[i] -= l.fx[p];
-      fy[i] -= l.fy[p];
-      if (friction) {
-        torque[i] -= g0.radius[i] * l.ft[p];
-        torque[j] -= g0.radius[j] * l.ft[p];
-      }
-    }
+    const GrainForce plain = plain_grain_forces(l, g0.size(), friction);
+    const std::vector<double>&fx = plain.fx, &fy = plain.fy;
     double worst_x = 0, worst_v = 0;
     for (std::size_t k = 0; k < g0.size(); ++k) {
       // The slots are unchanged unless the step rebuilt with a re-sort; the fixture's state
@@ -417,7 +418,8 @@ TEST(KernelReference, GrainPassMatchesScalarLeapfrog) {
       worst_v =
           std::max({worst_v, std::fabs(sim.grains.vx[s] - vx), std::fabs(sim.grains.vy[s] - vy)});
       if (friction) {
-        const double w = g0.omega[k] + dt * torque[k] * g0.inv_inertia[k];
+        const double torque = -g0.radius[k] * plain.ft[k];
+        const double w = g0.omega[k] + dt * torque * g0.inv_inertia[k];
         worst_v = std::max(worst_v, std::fabs(sim.grains.omega[s] - w));
       }
     }
