@@ -18,6 +18,7 @@
 #include "kernels/lees_edwards.h"
 #include "kernels/predicates.h"
 #include "src/analysis/delaunay.h"
+#include "ulp_nudge.h"
 
 // Counts every allocation of this executable, so a test can show a reused frame makes none.
 namespace {
@@ -222,14 +223,7 @@ TEST(Delaunay2D, ThousandsOfCocircularPointsAroundTheirCentre) {
 // nearly every in-circle test of a ring's points is near-cocircular, so the prepared circle filter
 // must abstain and the exact stage decide.
 Points rings_off_by_ulps(double offset, double radius, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_int_distribution<int> ulps(1, 4);
-  std::bernoulli_distribution up(0.5);
-  const auto nudge = [&](double v) {
-    const double direction = up(rng) ? INFINITY : -INFINITY;
-    for (int k = ulps(rng); k > 0; --k) v = std::nextafter(v, direction);
-    return v;
-  };
+  shearcell::test_support::UlpNudge nudge(seed);
   Points p;
   for (int ring = 1; ring <= 3; ++ring) {
     for (int k = 0; k < 240; ++k) {

@@ -18,6 +18,7 @@
 
 #include "kernels/lees_edwards.h"
 #include "src/analysis/delaunay.h"
+#include "tests/ulp_nudge.h"
 
 namespace shearcell {
 namespace {
@@ -98,14 +99,7 @@ TEST(DelaunayAgainstCgal, ClusteredPlanarSet) {
 // Points 1-4 ulps off concentric circles at a large offset: nearly every in-circle test is
 // near-cocircular (the prepared filter abstains, the exact stage decides), none exactly so.
 TEST(DelaunayAgainstCgal, PointsAFewUlpsOffCircles) {
-  std::mt19937_64 rng(23);
-  std::uniform_int_distribution<int> ulps(1, 4);
-  std::bernoulli_distribution up(0.5);
-  const auto nudge = [&](double v) {
-    const double direction = up(rng) ? INFINITY : -INFINITY;
-    for (int k = ulps(rng); k > 0; --k) v = std::nextafter(v, direction);
-    return v;
-  };
+  shearcell::test_support::UlpNudge nudge(23);
   for (const double offset : {1e6 + 0.25, -3.5e7}) {
     std::vector<double> x, y;
     for (int ring = 1; ring <= 20; ++ring) {
