@@ -185,16 +185,16 @@ void check_against_reference(double tolerance) {
 }
 
 TEST(KernelReference, FrictionalDoubleMatchesScalarLoop) {
-  check_against_reference<FrictionalLaw, double>(1e-12);
+  ASSERT_NO_FATAL_FAILURE((check_against_reference<FrictionalLaw, double>(1e-12)));
 }
 TEST(KernelReference, FrictionlessDoubleMatchesScalarLoop) {
-  check_against_reference<FrictionlessLaw, double>(1e-12);
+  ASSERT_NO_FATAL_FAILURE((check_against_reference<FrictionlessLaw, double>(1e-12)));
 }
 TEST(KernelReference, FrictionalMixedWithinFloatTolerance) {
-  check_against_reference<FrictionalLaw, float>(2e-5);
+  ASSERT_NO_FATAL_FAILURE((check_against_reference<FrictionalLaw, float>(2e-5)));
 }
 TEST(KernelReference, FrictionlessMixedWithinFloatTolerance) {
-  check_against_reference<FrictionlessLaw, float>(2e-5);
+  ASSERT_NO_FATAL_FAILURE((check_against_reference<FrictionlessLaw, float>(2e-5)));
 }
 
 TEST(KernelReference, PairForceDoesNotDependOnTheSplit) {
