@@ -5,6 +5,7 @@
 // inside the cell, sigma_yy servoed to P); and an elastic frictionless gas whose total energy the
 // integrator must conserve.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <chrono>
@@ -313,5 +314,15 @@ struct ElasticGas {
     return t;
   }
 };
+
+/// The engine-level tests of the files that include this header run on one thread (their
+/// command-line cases pass --threads 1): on a shared machine a second thread costs more than it
+/// saves on a few dozen grains. Registered once per test program.
+class OneThreadEnvironment : public ::testing::Environment {
+ public:
+  void SetUp() override { omp_set_num_threads(1); }
+};
+inline ::testing::Environment* const kOneThreadEnvironment =
+    ::testing::AddGlobalTestEnvironment(new OneThreadEnvironment);
 
 }  // namespace shearcell::testing

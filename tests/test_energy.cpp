@@ -6,7 +6,6 @@
 // the convergence order of the energy error over time-step fractions 0.04 .. 0.005 (printed). The
 // 1e6-step version is in tests/slow/test_hard_cases_slow.cpp.
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <cmath>
 #include <cstdio>
@@ -17,12 +16,6 @@
 
 namespace shearcell {
 namespace {
-
-class OneThread : public ::testing::Environment {
- public:
-  void SetUp() override { omp_set_num_threads(1); }
-};
-const ::testing::Environment* const kOneThread = ::testing::AddGlobalTestEnvironment(new OneThread);
 
 using testing::ElasticGas;
 using testing::EnergyTrace;

@@ -5,7 +5,6 @@
 // refuses is refused with exit 2 and a message naming the key. The long versions are in
 // tests/slow/test_hard_cases_slow.cpp.
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <cmath>
 #include <limits>
@@ -24,14 +23,6 @@
 
 namespace shearcell {
 namespace {
-
-// One thread for the engine-level tests (the command-line cases pass --threads 1): on a shared
-// machine a second thread costs more than it saves on a few dozen grains.
-class OneThread : public ::testing::Environment {
- public:
-  void SetUp() override { omp_set_num_threads(1); }
-};
-const ::testing::Environment* const kOneThread = ::testing::AddGlobalTestEnvironment(new OneThread);
 
 using testing::GrainSpec;
 using testing::HardCaseResult;

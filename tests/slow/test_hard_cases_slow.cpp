@@ -3,7 +3,6 @@
 // inertial number where a steady state exists, and the energy of an elastic frictionless gas over
 // 1e6 steps. The short versions are in tests/test_hard_cases.cpp and tests/test_energy.cpp.
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <cmath>
 #include <cstdio>
@@ -13,12 +12,6 @@
 
 namespace shearcell {
 namespace {
-
-class OneThread : public ::testing::Environment {
- public:
-  void SetUp() override { omp_set_num_threads(1); }
-};
-const ::testing::Environment* const kOneThread = ::testing::AddGlobalTestEnvironment(new OneThread);
 
 using testing::HardCaseResult;
 using testing::run_hard_case;
