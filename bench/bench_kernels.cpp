@@ -17,6 +17,7 @@
 #include "bench/bench_scene.h"
 #include "kernels/integrate.h"
 #include "kernels/pair_forces.h"
+#include "src/engine/kernel_arguments.h"
 
 namespace shearcell::bench {
 namespace {
@@ -48,12 +49,9 @@ template <class Law, class Real, bool kSample>
 PairSums pair_pass(Simulation& sim) {
   Grains& g = sim.grains;
   NeighborList& l = sim.list;
-  PairForceInput in{g.x.data(),      g.y.data(),         g.vx_est.data(),
-                    g.vy_est.data(), g.omega_est.data(), g.radius.data(),
-                    l.pair_i.data(), l.pair_j.data(),    l.damping.data()};
-  in.view = l.grain_view.data();
-  const PairForceOutput out{l.fx.data(), l.fy.data(), l.ft.data(), l.spring.data()};
-  const SegmentSums sums{l.near_fx.data(), l.near_fy.data(), l.near_ft.data()};
+  const PairForceInput in = pair_force_input(g, l);
+  const PairForceOutput out = pair_force_output(l);
+  const SegmentSums sums = segment_sums(l);
   const int threads = omp_get_max_threads();
   const std::size_t n = g.size();
   PairSums total;
@@ -99,23 +97,8 @@ void BM_Integrate(benchmark::State& state) {
   LeesEdwardsBox after = sim.box;
   after.offset += sim.box.shear_rate * sim.box.height * sim.parameters().dt;
   const GrainPassControl c{sim.box, after, sim.parameters().dt, 1.0, 1.0, 1.0};
-  const GrainPassInput in{l.near_fx.data(),    l.near_fy.data(),  l.near_ft.data(),
-                          l.fx.data(),         l.fy.data(),       l.ft.data(),
-                          l.far_grain.data(),  l.far_pair.data(), l.far_grain.size(),
-                          g.radius.data(),     g.mass.data(),     g.inv_mass.data(),
-                          g.inv_inertia.data()};
-  GrainPassState s{g.x.data(),
-                   g.y.data(),
-                   g.vx.data(),
-                   g.vy.data(),
-                   g.omega.data(),
-                   g.vx_est.data(),
-                   g.vy_est.data(),
-                   g.omega_est.data(),
-                   g.skin_ux.data(),
-                   g.skin_uy.data(),
-                   g.displacement_y.data()};
-  s.view = l.grain_view.data();  // the engine's grain pass writes the view too
+  const GrainPassInput in = grain_pass_input(g, l);
+  const GrainPassState s = grain_pass_state(g, l);  // writes the grain view, as the engine's does
   const std::size_t n = g.size();
   std::int64_t calls = 0;
   double max_u2 = 0;

@@ -18,6 +18,7 @@
 #include "engine_fixtures.h"
 #include "kernels/integrate.h"
 #include "kernels/pair_forces.h"
+#include "src/engine/kernel_arguments.h"
 
 namespace shearcell {
 namespace {
@@ -98,10 +99,8 @@ std::vector<PairResult> kernel_forces(Simulation& sim, bool use_view,
   std::vector<double, AlignedAllocator<double>> view(GrainView::kStride * g.size());
   store_grain_view(view.data(), 0, g.size(), g.x.data(), g.y.data(), g.vx_est.data(),
                    g.vy_est.data(), Law::kFriction ? g.omega_est.data() : nullptr, g.radius.data());
-  PairForceInput in{g.x.data(),      g.y.data(),         g.vx_est.data(),
-                    g.vy_est.data(), g.omega_est.data(), g.radius.data(),
-                    l.pair_i.data(), l.pair_j.data(),    l.damping.data()};
-  if (use_view) in.view = view.data();
+  PairForceInput in = pair_force_input(g, l);
+  in.view = use_view ? view.data() : nullptr;
   std::vector<double> fx(l.pairs()), fy(l.pairs()), ft(l.pairs()),
       spring(l.spring.begin(), l.spring.end());
   const PairForceOutput out{fx.data(), fy.data(), Law::kFriction ? ft.data() : nullptr,
@@ -335,12 +334,9 @@ TEST(KernelReference, SegmentSumsDoNotDependOnTheSplit) {
       Grains& g = sim.grains;
       NeighborList& l = sim.list;
       l.spring = start.list.spring;
-      PairForceInput in{g.x.data(),      g.y.data(),         g.vx_est.data(),
-                        g.vy_est.data(), g.omega_est.data(), g.radius.data(),
-                        l.pair_i.data(), l.pair_j.data(),    l.damping.data()};
-      in.view = l.grain_view.data();
-      const PairForceOutput out{l.fx.data(), l.fy.data(), l.ft.data(), l.spring.data()};
-      const SegmentSums sums{l.near_fx.data(), l.near_fy.data(), l.near_ft.data()};
+      const PairForceInput in = pair_force_input(g, l);
+      const PairForceOutput out = pair_force_output(l);
+      const SegmentSums sums = segment_sums(l);
       const std::size_t n = g.size(), segments = (n + kForceSegment - 1) / kForceSegment;
       for (std::size_t s = segments; s-- > 0;) {
         if (friction)

@@ -9,6 +9,7 @@
 
 #include "kernels/integrate.h"
 #include "kernels/pair_forces.h"
+#include "src/engine/kernel_arguments.h"
 
 namespace shearcell {
 namespace {
@@ -30,7 +31,7 @@ PairSums pair_pass(const LeesEdwardsBox& box, const ContactParameters& law, doub
                    std::size_t grain_count) {
   const int threads = omp_get_max_threads();
   std::vector<PairSums> partial(threads);
-  const SegmentSums sums{list.near_fx.data(), list.near_fy.data(), list.near_ft.data()};
+  const SegmentSums sums = segment_sums(list);
   const std::int64_t* row_start = list.row_start.data();
 #pragma omp parallel num_threads(threads)
   {
@@ -86,11 +87,8 @@ PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& pa
                        grains.vx_est.data(), grains.vy_est.data(), omega, grains.radius.data());
     }
   }
-  PairForceInput in{grains.x.data(),      grains.y.data(),         grains.vx_est.data(),
-                    grains.vy_est.data(), grains.omega_est.data(), grains.radius.data(),
-                    list.pair_i.data(),   list.pair_j.data(),      list.damping.data()};
-  in.view = list.grain_view.data();
-  const PairForceOutput out{list.fx.data(), list.fy.data(), list.ft.data(), list.spring.data()};
+  const PairForceInput in = pair_force_input(grains, list);
+  const PairForceOutput out = pair_force_output(list);
   const std::size_t n = grain_count;
   const ContactParameters& law = params.law;
   const double dt = params.dt;
@@ -195,26 +193,11 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
   const GrainPassControl c{
       box,     after,   dt,
       scale_x, scale_y, velocity_decay_time > 0 ? std::exp(-dt / velocity_decay_time) : 1.0};
-  const GrainPassInput in{list.near_fx.data(),      list.near_fy.data(),  list.near_ft.data(),
-                          list.fx.data(),           list.fy.data(),       list.ft.data(),
-                          list.far_grain.data(),    list.far_pair.data(), list.far_grain.size(),
-                          grains.radius.data(),     grains.mass.data(),   grains.inv_mass.data(),
-                          grains.inv_inertia.data()};
-  GrainPassState s{grains.x.data(),
-                   grains.y.data(),
-                   grains.vx.data(),
-                   grains.vy.data(),
-                   grains.omega.data(),
-                   grains.vx_est.data(),
-                   grains.vy_est.data(),
-                   grains.omega_est.data(),
-                   grains.skin_ux.data(),
-                   grains.skin_uy.data(),
-                   grains.displacement_y.data()};
   const std::size_t n = grains.size();
   // The grain pass writes the view the next pair pass reads, unless the list is rebuilt between.
   list.grain_view.resize(GrainView::kStride * n);
-  s.view = list.grain_view.data();
+  const GrainPassInput in = grain_pass_input(grains, list);
+  const GrainPassState s = grain_pass_state(grains, list);
   const bool sample = sample_pending;
   GrainSums g;
   if (params_.friction)

@@ -1,0 +1,56 @@
+#pragma once
+// The engine's arrays as the kernels' argument records: one place that says which grain and pair
+// arrays each pass reads and writes, for the step itself, the benchmarks and the kernel tests.
+// Call after any resize of the arrays involved (the records hold raw pointers).
+#include "kernels/integrate.h"
+#include "kernels/pair_forces.h"
+#include "src/core/grains.h"
+#include "src/engine/neighbor_list.h"
+
+namespace shearcell {
+
+/// The pair pass's inputs: grains at v~, the list, and the grain view the grain pass left.
+inline PairForceInput pair_force_input(const Grains& g, const NeighborList& l) {
+  PairForceInput in{g.x.data(),      g.y.data(),         g.vx_est.data(),
+                    g.vy_est.data(), g.omega_est.data(), g.radius.data(),
+                    l.pair_i.data(), l.pair_j.data(),    l.damping.data()};
+  in.view = l.grain_view.data();
+  return in;
+}
+
+/// The per-pair forces and springs the pair pass writes.
+inline PairForceOutput pair_force_output(NeighborList& l) {
+  return {l.fx.data(), l.fy.data(), l.ft.data(), l.spring.data()};
+}
+
+/// The per-grain segment sums the pair pass writes.
+inline SegmentSums segment_sums(NeighborList& l) {
+  return {l.near_fx.data(), l.near_fy.data(), l.near_ft.data()};
+}
+
+/// The grain pass's inputs: the segment sums, the far pairs and the grains' constants.
+inline GrainPassInput grain_pass_input(const Grains& g, const NeighborList& l) {
+  return {l.near_fx.data(),    l.near_fy.data(), l.near_ft.data(),   l.fx.data(),
+          l.fy.data(),         l.ft.data(),      l.far_grain.data(), l.far_pair.data(),
+          l.far_grain.size(),  g.radius.data(),  g.mass.data(),      g.inv_mass.data(),
+          g.inv_inertia.data()};
+}
+
+/// The grain state the grain pass advances, and the grain view it writes for the next pair pass.
+inline GrainPassState grain_pass_state(Grains& g, NeighborList& l) {
+  GrainPassState s{g.x.data(),
+                   g.y.data(),
+                   g.vx.data(),
+                   g.vy.data(),
+                   g.omega.data(),
+                   g.vx_est.data(),
+                   g.vy_est.data(),
+                   g.omega_est.data(),
+                   g.skin_ux.data(),
+                   g.skin_uy.data(),
+                   g.displacement_y.data()};
+  s.view = l.grain_view.data();
+  return s;
+}
+
+}  // namespace shearcell
