@@ -404,6 +404,18 @@ PairSums to_sums(const PairAccumulator& acc) {
   return sums;
 }
 
+/// Pairs [first, first + count) of the list (count <= kPairBlock) through pair_block.
+template <class Law, class Real, bool kSample>
+inline void pair_block_at(const LeesEdwardsBox& b, const PairConstants<Real>& c,
+                          const PairForceInput& in, const PairForceOutput& out, std::size_t first,
+                          std::size_t count, PairAccumulator& acc) {
+  // Frictionless laws have no tangential arrays (null pointers, not to be offset).
+  pair_block<Law, Real, kSample>(b, c, in, count, in.pair_i + first, in.pair_j + first,
+                                 in.damping + first, Law::kFriction ? out.spring + first : nullptr,
+                                 out.fx + first, out.fy + first,
+                                 Law::kFriction ? out.ft + first : nullptr, acc);
+}
+
 }  // namespace detail
 
 /// Forces of pairs [begin, end) in list order. Real is the arithmetic precision after the
@@ -418,11 +430,7 @@ PairSums compute_pair_forces(const LeesEdwardsBox& box, const ContactParameters&
   detail::PairAccumulator acc;
   for (std::size_t first = begin; first < end; first += detail::kPairBlock) {
     const std::size_t count = std::min(end - first, detail::kPairBlock);
-    // Frictionless laws have no tangential arrays (null pointers, not to be offset).
-    detail::pair_block<Law, Real, kSample>(
-        b, c, in, count, in.pair_i + first, in.pair_j + first, in.damping + first,
-        Law::kFriction ? out.spring + first : nullptr, out.fx + first, out.fy + first,
-        Law::kFriction ? out.ft + first : nullptr, acc);
+    detail::pair_block_at<Law, Real, kSample>(b, c, in, out, first, count, acc);
   }
   return detail::to_sums<kSample>(acc);
 }
@@ -583,10 +591,7 @@ PairSums compute_segment_forces(const LeesEdwardsBox& box, const ContactParamete
   std::size_t next = segment_begin;  // the first segment not yet summed
   for (std::size_t first = begin; first < end; first += detail::kPairBlock) {
     const std::size_t count = std::min(end - first, detail::kPairBlock);
-    detail::pair_block<Law, Real, kSample>(
-        b, c, in, count, in.pair_i + first, in.pair_j + first, in.damping + first,
-        Law::kFriction ? out.spring + first : nullptr, out.fx + first, out.fy + first,
-        Law::kFriction ? out.ft + first : nullptr, acc);
+    detail::pair_block_at<Law, Real, kSample>(b, c, in, out, first, count, acc);
     const auto done = static_cast<std::int64_t>(first + count);
     while (next < segment_end && row_start[segment_first(next + 1)] <= done) {
       sum_segment<Law::kFriction>(row_start, in.pair_j, out.fx, out.fy, out.ft, segment_first(next),
