@@ -18,6 +18,7 @@
 #include "kernels/integrate.h"
 #include "kernels/pair_forces.h"
 #include "src/engine/kernel_arguments.h"
+#include "src/engine/parallel_passes.h"
 
 namespace shearcell::bench {
 namespace {
@@ -36,36 +37,15 @@ void set_counters(benchmark::State& state, const Simulation& sim, double grains_
   state.counters["threads"] = omp_get_max_threads();
 }
 
-/// The engine's static split of [0, n) (simulation.cpp): blocks of 16 per thread.
-std::pair<std::size_t, std::size_t> engine_chunk(std::size_t n, int t, int threads) {
-  const std::size_t blocks = (n + 15) / 16;
-  return {std::min(n, blocks * t / threads * 16), std::min(n, blocks * (t + 1) / threads * 16)};
-}
-
-/// The pair pass as the engine's step runs it: the kernel over per-thread runs of force segments
-/// (with the near sums), reading the grain view the grain pass left (prepared once here by
-/// recompute_forces).
+/// The pair pass as the engine's step runs it (parallel_passes.h), reading the grain view the
+/// grain pass left (prepared once here by recompute_forces).
 template <class Law, class Real, bool kSample>
-PairSums pair_pass(Simulation& sim) {
+PairSums pair_pass(Simulation& sim, PassScratch& scratch) {
   Grains& g = sim.grains;
   NeighborList& l = sim.list;
-  const PairForceInput in = pair_force_input(g, l);
-  const PairForceOutput out = pair_force_output(l);
-  const SegmentSums sums = segment_sums(l);
-  const int threads = omp_get_max_threads();
-  const std::size_t n = g.size();
-  PairSums total;
-#pragma omp parallel num_threads(threads)
-  {
-    const auto [first, last] =
-        segment_share(l.row_start.data(), n, omp_get_thread_num(), omp_get_num_threads());
-    const PairSums s = compute_segment_forces<Law, Real, kSample>(
-        sim.box, sim.parameters().law, sim.parameters().dt, in, out, l.row_start.data(), n, first,
-        last, sums);
-#pragma omp critical
-    total += s;
-  }
-  return total;
+  return run_pair_pass_units<Law, Real, kSample>(
+      sim.box, sim.parameters().law, sim.parameters().dt, pair_force_input(g, l),
+      pair_force_output(l), segment_sums(l), l.row_start.data(), g.size(), scratch);
 }
 
 // Args: {N, threads}.
@@ -76,15 +56,16 @@ void BM_PairForces(benchmark::State& state) {
   const Precision precision = std::is_same_v<Real, float> ? Precision::Mixed : Precision::Double;
   Simulation sim = packing(state.range(0), friction, precision);
   sim.recompute_forces();  // writes the grain view
+  PassScratch scratch;
   for (auto _ : state) {
-    PairSums s = pair_pass<Law, Real, kSample>(sim);
+    PairSums s = pair_pass<Law, Real, kSample>(sim, scratch);
     benchmark::DoNotOptimize(s);
     benchmark::ClobberMemory();
   }
   set_counters(state, sim, static_cast<double>(sim.grains.size()));
 }
 
-// The grain pass alone: the engine's kernel over the engine's per-thread chunks, on a state that
+// The grain pass alone as the engine runs it (parallel_passes.h), on a state that
 // is restored every 256 calls so the grains do not drift off under the frozen forces.
 template <bool kFriction>
 void BM_Integrate(benchmark::State& state) {
@@ -102,19 +83,14 @@ void BM_Integrate(benchmark::State& state) {
   const std::size_t n = g.size();
   std::int64_t calls = 0;
   double max_u2 = 0;
+  PassScratch scratch;
   for (auto _ : state) {
     if (++calls % 256 == 0) {
       state.PauseTiming();
       g = start.grains;  // same sizes: the arrays keep their addresses
       state.ResumeTiming();
     }
-#pragma omp parallel num_threads(threads) reduction(max : max_u2)
-    {
-      const int t = omp_get_thread_num();
-      const auto [lo, hi] = engine_chunk(n, t, omp_get_num_threads());
-      max_u2 = std::max(
-          max_u2, integrate_grains<kFriction, false>(c, in, s, lo, hi).max_skin_displacement_sq);
-    }
+    max_u2 = run_grain_pass_units<kFriction, false>(c, in, s, n, scratch).max_skin_displacement_sq;
     benchmark::DoNotOptimize(max_u2);
   }
   set_counters(state, sim, static_cast<double>(n));

@@ -1,12 +1,13 @@
 // The command line as users and scripts rely on it (INTERFACE.md): bad input exits 2 with one
 // message naming the key and the value and loses nothing already written; a run split by
-// restarts equals the run without one, bit for bit; 1 and 2 threads agree.
+// restarts equals the run without one, bit for bit, and so does a run on any number of threads.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <map>
 
 #include "cli_helpers.h"
+#include "kernels/pair_forces.h"
 #include "src/io/checkpoint_file.h"
 #include "src/io/h5md_writer.h"
 #include "src/io/summary_json.h"
@@ -177,60 +178,48 @@ TEST(Cli, RestartIsBitIdentical) {
   EXPECT_GT(a.size(), 20u);
 }
 
-TEST(Cli, OneAndTwoThreadsAgree) {
+// Under the normal-stress servo the contact virial feeds back into H, so this needs the
+// reductions, too, to be independent of the thread count: they are formed per force segment and
+// per grain block and summed in that order (parallel_passes.h). The scene spans several segments,
+// and 3 threads on this 2-core machine make uneven shares and work taken from other shares.
+TEST(Cli, PressureControlledRunIsIdenticalForAnyThreadCount) {
   const auto dir = fresh_directory("threads");
-  write_text(dir / "scene.toml", kTinyScene);
+  write_text(dir / "scene.toml", R"(
+[cell]
+height = 24.0
+aspect = 1.5
+[flow]
+inertial_number = 0.1
+[run]
+steady_strain = 0.05
+measure_strain = 0.1
+[output]
+frame_interval = 0.05
+[analysis]
+snapshots = 2
+fit_from = 0.02
+)");
   const std::string scene = "'" + (dir / "scene.toml").string() + "'";
-  for (int threads : {1, 2}) {
+  for (int threads : {1, 2, 3}) {
     const auto r = shearcell("run " + scene + " --out '" + (dir / std::to_string(threads)).string() +
-                                 "' --quiet --threads " + std::to_string(threads) + " --set run.measure_strain=0.2",
+                                 "' --quiet --threads " + std::to_string(threads),
                              dir);
     ASSERT_EQ(r.status, 0) << r.err;
   }
-  // Forces are summed per grain in a fixed order whatever the thread count; only the stress
-  // reductions (and through the servo, H) see a different summation order: round-off.
   const auto one = run_contents(dir / "1" / "run.h5");
-  const auto two = run_contents(dir / "2" / "run.h5");
-  const auto first_x = one.at("frame0/x"), second_x = two.at("frame0/x");
-  ASSERT_EQ(first_x.size(), second_x.size());
-  double worst = 0;
-  for (std::size_t k = 0; k < first_x.size(); ++k) worst = std::max(worst, std::fabs(first_x[k] - second_x[k]));
-  EXPECT_LT(worst, 1e-6) << "positions at the start of the measured window";
+  ASSERT_GT(one.at("frame0/x").size(), 3 * kForceSegment) << "the scene must span several segments";
   const auto s1 = summary_without_timing(dir / "1" / "summary.json");
-  const auto s2 = summary_without_timing(dir / "2" / "summary.json");
-  EXPECT_EQ(s1.at("steps"), s2.at("steps"));
-  EXPECT_NEAR(s1.at("packing_fraction"), s2.at("packing_fraction"), 1e-6);
-}
-
-TEST(Cli, ConstantVolumeRunIsIdenticalForAnyThreadCount) {
-  const auto dir = fresh_directory("threads-cv");
-  write_text(dir / "scene.toml", R"(
-[grains]
-count = 120
-[flow]
-pressure_control = false
-packing_fraction = 0.8
-shear_rate = 0.2
-[run]
-steady_strain = 0.1
-measure_strain = 0.3
-[output]
-frame_interval = 0.1
-[analysis]
-msd = false
-vortices = false
-)");
-  const std::string scene = "'" + (dir / "scene.toml").string() + "'";
-  for (int threads : {1, 2})
-    ASSERT_EQ(shearcell("run " + scene + " --out '" + (dir / std::to_string(threads)).string() + "' --quiet --threads " +
-                            std::to_string(threads),
-                        dir)
-                  .status,
-              0);
-  const auto one = run_contents(dir / "1" / "run.h5");
-  const auto two = run_contents(dir / "2" / "run.h5");
-  for (const auto& [name, values] : one)
-    if (name.rfind("frame", 0) == 0) EXPECT_TRUE(values == two.at(name)) << name;
+  for (const char* threads : {"2", "3"}) {
+    const auto other = run_contents(dir / threads / "run.h5");
+    ASSERT_EQ(one.size(), other.size());
+    for (const auto& [name, values] : one)
+      EXPECT_TRUE(values == other.at(name)) << name << " differs with " << threads << " threads";
+    const auto s = summary_without_timing(dir / threads / "summary.json");
+    // (A run this short fits no diffusivity: those entries are NaN in both.)
+    for (const auto& [key, value] : s1)
+      EXPECT_TRUE(value == s.at(key) || (std::isnan(value) && std::isnan(s.at(key))))
+          << key << " with " << threads << " threads: " << value << " against " << s.at(key);
+  }
 }
 
 }  // namespace

@@ -10,72 +10,25 @@
 #include "kernels/integrate.h"
 #include "kernels/pair_forces.h"
 #include "src/engine/kernel_arguments.h"
+#include "src/engine/parallel_passes.h"
 
 namespace shearcell {
 namespace {
 
 /// Thread t's share of [0, n), in blocks of 16 so SIMD loops (up to 16 float lanes) start
-/// aligned. The split depends only on n and the thread count, so every reduction is deterministic
-/// for a given thread count.
+/// aligned (the grain-view refresh: no reduction, rare, so a static split).
 std::pair<std::size_t, std::size_t> chunk(std::size_t n, int thread, int threads) {
   const std::size_t blocks = (n + 15) / 16;
   const std::size_t lo = blocks * thread / threads * 16, hi = blocks * (thread + 1) / threads * 16;
   return {std::min(lo, n), std::min(hi, n)};
 }
 
-/// The pair pass: each thread takes a run of whole force segments (segment_share), so that each
-/// grain's near sum has one writer and a fixed order whatever the thread count.
-template <class Law, class Real, bool kSample>
-PairSums pair_pass(const LeesEdwardsBox& box, const ContactParameters& law, double dt,
-                   const PairForceInput& in, const PairForceOutput& out, NeighborList& list,
-                   std::size_t grain_count) {
-  const int threads = omp_get_max_threads();
-  std::vector<PairSums> partial(threads);
-  const SegmentSums sums = segment_sums(list);
-  const std::int64_t* row_start = list.row_start.data();
-#pragma omp parallel num_threads(threads)
-  {
-    // Split over the team granted, which may be smaller than asked (nested regions).
-    const int t = omp_get_thread_num();
-    const auto [first, last] = segment_share(row_start, grain_count, t, omp_get_num_threads());
-    partial[t] = compute_segment_forces<Law, Real, kSample>(box, law, dt, in, out, row_start,
-                                                            grain_count, first, last, sums);
-  }
-  PairSums total;
-  for (const PairSums& s : partial) total += s;
-  return total;
-}
-
-template <bool kFriction, bool kSample>
-GrainSums grain_pass(const GrainPassControl& c, const GrainPassInput& in, const GrainPassState& s,
-                     std::size_t n) {
-  const int threads = omp_get_max_threads();
-  std::vector<GrainSums> partial(threads);
-#pragma omp parallel num_threads(threads)
-  {
-    const int t = omp_get_thread_num();
-    const auto [lo, hi] = chunk(n, t, omp_get_num_threads());
-    partial[t] = integrate_grains<kFriction, kSample>(c, in, s, lo, hi);
-  }
-  GrainSums total;
-  for (const GrainSums& p : partial) {
-    total.kinetic_xx += p.kinetic_xx;
-    total.kinetic_xy += p.kinetic_xy;
-    total.kinetic_yy += p.kinetic_yy;
-    total.kinetic_energy += p.kinetic_energy;
-    total.fluctuation_sq += p.fluctuation_sq;
-    total.max_skin_displacement_sq =
-        std::max(total.max_skin_displacement_sq, p.max_skin_displacement_sq);
-    total.crossings += p.crossings;
-  }
-  return total;
-}
-
 /// The pair pass of the current state. The pair loop reads the grains from the list's grain view,
 /// which the grain pass writes as it moves them; `refresh` rewrites it from the grain arrays first,
 /// for a state the grain pass did not leave (set-up, a rebuild that re-sorted, reset velocities).
 PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& params,
-                       Grains& grains, NeighborList& list, bool sample, bool refresh) {
+                       Grains& grains, NeighborList& list, PassScratch& scratch, bool sample,
+                       bool refresh) {
   const std::size_t grain_count = grains.size();
   if (refresh) {
     list.grain_view.resize(GrainView::kStride * grain_count);
@@ -89,22 +42,32 @@ PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& pa
   }
   const PairForceInput in = pair_force_input(grains, list);
   const PairForceOutput out = pair_force_output(list);
+  const SegmentSums sums = segment_sums(list);
+  const std::int64_t* rows = list.row_start.data();
   const std::size_t n = grain_count;
   const ContactParameters& law = params.law;
   const double dt = params.dt;
-  NeighborList& l = list;
+  PassScratch& w = scratch;
   if (params.friction) {
     if (params.precision == Precision::Mixed)
-      return sample ? pair_pass<FrictionalLaw, float, true>(box, law, dt, in, out, l, n)
-                    : pair_pass<FrictionalLaw, float, false>(box, law, dt, in, out, l, n);
-    return sample ? pair_pass<FrictionalLaw, double, true>(box, law, dt, in, out, l, n)
-                  : pair_pass<FrictionalLaw, double, false>(box, law, dt, in, out, l, n);
+      return sample ? run_pair_pass_units<FrictionalLaw, float, true>(box, law, dt, in, out, sums,
+                                                                      rows, n, w)
+                    : run_pair_pass_units<FrictionalLaw, float, false>(box, law, dt, in, out, sums,
+                                                                       rows, n, w);
+    return sample ? run_pair_pass_units<FrictionalLaw, double, true>(box, law, dt, in, out, sums,
+                                                                     rows, n, w)
+                  : run_pair_pass_units<FrictionalLaw, double, false>(box, law, dt, in, out, sums,
+                                                                      rows, n, w);
   }
   if (params.precision == Precision::Mixed)
-    return sample ? pair_pass<FrictionlessLaw, float, true>(box, law, dt, in, out, l, n)
-                  : pair_pass<FrictionlessLaw, float, false>(box, law, dt, in, out, l, n);
-  return sample ? pair_pass<FrictionlessLaw, double, true>(box, law, dt, in, out, l, n)
-                : pair_pass<FrictionlessLaw, double, false>(box, law, dt, in, out, l, n);
+    return sample ? run_pair_pass_units<FrictionlessLaw, float, true>(box, law, dt, in, out, sums,
+                                                                      rows, n, w)
+                  : run_pair_pass_units<FrictionlessLaw, float, false>(box, law, dt, in, out, sums,
+                                                                       rows, n, w);
+  return sample ? run_pair_pass_units<FrictionlessLaw, double, true>(box, law, dt, in, out, sums,
+                                                                     rows, n, w)
+                : run_pair_pass_units<FrictionlessLaw, double, false>(box, law, dt, in, out, sums,
+                                                                      rows, n, w);
 }
 
 }  // namespace
@@ -150,7 +113,7 @@ void Simulation::recompute_forces() {
 }
 
 void Simulation::compute_pair_forces(bool sample) {
-  pending_pair_sums = run_pair_pass(box, params_, grains, list, sample, true);
+  pending_pair_sums = run_pair_pass(box, params_, grains, list, scratch_, sample, true);
 }
 
 void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
@@ -201,9 +164,11 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
   const bool sample = sample_pending;
   GrainSums g;
   if (params_.friction)
-    g = sample ? grain_pass<true, true>(c, in, s, n) : grain_pass<true, false>(c, in, s, n);
+    g = sample ? run_grain_pass_units<true, true>(c, in, s, n, scratch_)
+               : run_grain_pass_units<true, false>(c, in, s, n, scratch_);
   else
-    g = sample ? grain_pass<false, true>(c, in, s, n) : grain_pass<false, false>(c, in, s, n);
+    g = sample ? run_grain_pass_units<false, true>(c, in, s, n, scratch_)
+               : run_grain_pass_units<false, false>(c, in, s, n, scratch_);
   crossings += g.crossings;
 
   Sample completed;
@@ -246,7 +211,7 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
   }
   sample_pending = step % params_.sample_interval == 0;
   // A build may have re-sorted the grains: the view is then rewritten in the new order.
-  pending_pair_sums = run_pair_pass(box, params_, grains, list, sample_pending, rebuild);
+  pending_pair_sums = run_pair_pass(box, params_, grains, list, scratch_, sample_pending, rebuild);
   if (sample && on_sample) on_sample(completed);
 }
 

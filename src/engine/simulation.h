@@ -7,10 +7,11 @@
 #include <string>
 
 #include "kernels/contact_law.h"
-#include "kernels/pair_forces.h"
 #include "kernels/lees_edwards.h"
+#include "kernels/pair_forces.h"
 #include "src/core/grains.h"
 #include "src/engine/neighbor_list.h"
+#include "src/engine/parallel_passes.h"
 
 namespace shearcell {
 
@@ -31,8 +32,8 @@ struct Sample {
   double length = 0, height = 0, offset = 0;
   double stress_xx = 0, stress_xy = 0, stress_yx = 0, stress_yy = 0;  ///< contact + kinetic
   double packing_fraction = 0, coordination = 0;
-  double kinetic_energy = 0;          ///< per grain, fluctuating translation + rotation
-  double velocity_fluctuation = 0;    ///< RMS of v - gamma_dot (y - H/2) e_x
+  double kinetic_energy = 0;        ///< per grain, fluctuating translation + rotation
+  double velocity_fluctuation = 0;  ///< RMS of v - gamma_dot (y - H/2) e_x
 };
 
 struct SimulationParameters {
@@ -50,8 +51,8 @@ struct SimulationParameters {
   /// bursts: sigma_yy cannot fall below 0 but can exceed P many times over, so a cap that clips
   /// often clips only excesses and biases the mean sigma_yy above P.
   double normal_stress_rate_cap = 0.1;
-  double compression_rate = 1e-2;    ///< preparation: compression rate of a dilute packing, 1/t_i
-  double target_packing = 0.8;       ///< IsotropicCompression stops shrinking here
+  double compression_rate = 1e-2;  ///< preparation: compression rate of a dilute packing, 1/t_i
+  double target_packing = 0.8;     ///< IsotropicCompression stops shrinking here
 };
 
 class Simulation {
@@ -68,10 +69,10 @@ class Simulation {
 
   std::int64_t step = 0;
   double time = 0;
-  double strain = 0;               ///< accumulated gamma_dot dt
-  double filtered_stress_yy = 0;   ///< sigma_yy low-pass, drives the normal-stress servo
-  double filtered_pressure = 0;    ///< (sigma_xx + sigma_yy) / 2 low-pass (preparation)
-  bool sample_pending = false;     ///< the last pair pass computed contact sums for a sample
+  double strain = 0;              ///< accumulated gamma_dot dt
+  double filtered_stress_yy = 0;  ///< sigma_yy low-pass, drives the normal-stress servo
+  double filtered_pressure = 0;   ///< (sigma_xx + sigma_yy) / 2 low-pass (preparation)
+  bool sample_pending = false;    ///< the last pair pass computed contact sums for a sample
   PairSums pending_pair_sums;
   std::int64_t crossings = 0;
 
@@ -103,6 +104,7 @@ class Simulation {
   SimulationParameters params_;
   double grain_area_ = 0;
   bool rebuild_scheduled_ = false, sort_scheduled_ = false;
+  PassScratch scratch_;  ///< work shares and per-unit reductions of the two passes
 };
 
 }  // namespace shearcell

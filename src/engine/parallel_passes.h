@@ -1,0 +1,121 @@
+#pragma once
+// The two passes of a step run over the OpenMP team: the pair pass by force segment and the grain
+// pass by grain block, both as work units shared out by WorkShares. The step (simulation.cpp), the
+// benchmarks and the kernel tests call these same functions.
+//
+// Every result is independent of the thread count and of which thread ran which unit: the pair
+// forces and the per-grain sums have one writer and a fixed order (pair_forces.h), and the
+// reductions (contact virial, kinetic sums) are formed per unit and summed here in unit order.
+// So runs under the normal-stress servo, which feeds the virial back into H, are bit-identical
+// for any thread count as well.
+#include <omp.h>
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "kernels/integrate.h"
+#include "kernels/pair_forces.h"
+#include "src/engine/work_shares.h"
+
+namespace shearcell {
+
+/// What the passes keep between calls: the shares and the per-unit reductions (allocated once).
+struct PassScratch {
+  WorkShares shares;
+  std::vector<PairSums> segment_sums;
+  std::vector<GrainSums> unit_sums;
+};
+
+inline std::size_t force_segment_count(std::size_t grain_count) {
+  return (grain_count + kForceSegment - 1) / kForceSegment;
+}
+
+/// Grains per work unit of the grain pass: one block of integrate_grains (a multiple of 16, so
+/// every unit starts its SIMD loops on an aligned grain).
+inline constexpr std::size_t kGrainUnit = detail::kGrainBlock;
+static_assert(kGrainUnit % 16 == 0);
+
+/// The pair pass: every force segment's pair forces and near sums; the contact sums of a sampled
+/// step. The shares start balanced by pair count (segment_share).
+template <class Law, class Real, bool kSample>
+PairSums run_pair_pass_units(const LeesEdwardsBox& box, const ContactParameters& law, double dt,
+                             const PairForceInput& in, const PairForceOutput& out,
+                             const SegmentSums& sums, const std::int64_t* row_start,
+                             std::size_t grain_count, PassScratch& scratch) {
+  const std::size_t segments = force_segment_count(grain_count);
+  const int threads = omp_get_max_threads();
+  scratch.shares.reset(threads, [&](int k) {
+    return k >= threads ? segments : segment_share(row_start, grain_count, k, threads).first;
+  });
+  if constexpr (kSample) scratch.segment_sums.assign(segments, PairSums{});
+  PairSums* per_segment = scratch.segment_sums.data();
+  WorkShares& shares = scratch.shares;
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    const int t = omp_get_thread_num();
+    std::size_t first = 0, last = 0;
+    while (shares.next(t, first, last)) {
+      if constexpr (kSample) {
+        // One call per segment, so each segment's contact sums are its own.
+        for (std::size_t s = first; s < last; ++s)
+          per_segment[s] = compute_segment_forces<Law, Real, true>(box, law, dt, in, out, row_start,
+                                                                   grain_count, s, s + 1, sums);
+      } else {
+        // Pair blocks run on across the run's segments.
+        compute_segment_forces<Law, Real, false>(box, law, dt, in, out, row_start, grain_count,
+                                                 first, last, sums);
+      }
+    }
+  }
+  PairSums total;
+  if constexpr (kSample)
+    for (std::size_t s = 0; s < segments; ++s) total += per_segment[s];
+  return total;
+}
+
+/// The grain pass over blocks of kGrainUnit grains; the shares start equal.
+template <bool kFriction, bool kSample>
+GrainSums run_grain_pass_units(const GrainPassControl& c, const GrainPassInput& in,
+                               const GrainPassState& s, std::size_t grain_count,
+                               PassScratch& scratch) {
+  const std::size_t units = (grain_count + kGrainUnit - 1) / kGrainUnit;
+  const int threads = omp_get_max_threads();
+  scratch.shares.reset(threads, [&](int k) {
+    return units * static_cast<std::size_t>(k) / static_cast<std::size_t>(threads);
+  });
+  scratch.unit_sums.assign(units, GrainSums{});
+  GrainSums* per_unit = scratch.unit_sums.data();
+  WorkShares& shares = scratch.shares;
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    const int t = omp_get_thread_num();
+    std::size_t first = 0, last = 0;
+    while (shares.next(t, first, last)) {
+      // Sampled steps sum the kinetic terms per unit (a fixed order); otherwise only the maximum
+      // displacement and the crossing count are used, whose totals do not depend on the grouping.
+      const std::size_t step = kSample ? 1 : last - first;
+      for (std::size_t u = first; u < last; u += step) {
+        const std::size_t lo = u * kGrainUnit;
+        const std::size_t hi = std::min(grain_count, (u + step) * kGrainUnit);
+        per_unit[u] = integrate_grains<kFriction, kSample>(c, in, s, lo, hi);
+      }
+    }
+  }
+  GrainSums total;
+  for (std::size_t u = 0; u < units; ++u) {
+    const GrainSums& p = per_unit[u];
+    total.kinetic_xx += p.kinetic_xx;
+    total.kinetic_xy += p.kinetic_xy;
+    total.kinetic_yy += p.kinetic_yy;
+    total.kinetic_energy += p.kinetic_energy;
+    total.fluctuation_sq += p.fluctuation_sq;
+    total.max_skin_displacement_sq =
+        std::max(total.max_skin_displacement_sq, p.max_skin_displacement_sq);
+    total.crossings += p.crossings;
+  }
+  return total;
+}
+
+}  // namespace shearcell
