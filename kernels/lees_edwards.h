@@ -17,6 +17,21 @@ struct LeesEdwardsBox {
   double image_velocity() const { return shear_rate * height; }  ///< x velocity of the image above
 };
 
+/// The nearest integer to v, ties to even, for |v| < 2^51 (here a pair's separation in cell
+/// lengths, a few at most): std::nearbyint in the default rounding mode. Without SSE4.1 (the
+/// portable x86-64 baseline) nearbyint is a library call, which also keeps every loop that forms a
+/// separation from vectorising; there the classic sum with 1.5 x 2^52 rounds the same way (NaN and
+/// infinities pass through). Only the sign of a zero result can differ, which no caller can see (it
+/// multiplies a length that is then subtracted).
+inline double nearest_integer(double v) {
+#if defined(__x86_64__) && !defined(__SSE4_1__)
+  constexpr double kShift = 0x1.8p52;
+  return (v + kShift) - kShift;
+#else
+  return std::nearbyint(v);
+#endif
+}
+
 /// Separation of j seen from i, minimum image, and the y image index k of j that was used.
 struct PairSeparation {
   double dx, dy;
@@ -28,10 +43,10 @@ struct PairSeparation {
 inline PairSeparation separation(const LeesEdwardsBox& box, double xi, double yi, double xj,
                                  double yj) {
   double dy = yj - yi;
-  const double k = std::nearbyint(dy / box.height);
+  const double k = nearest_integer(dy / box.height);
   dy -= k * box.height;
   double dx = xj - xi - k * box.offset;
-  dx -= box.length * std::nearbyint(dx / box.length);
+  dx -= box.length * nearest_integer(dx / box.length);
   return {dx, dy, static_cast<int>(k)};
 }
 

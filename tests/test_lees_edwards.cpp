@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "engine_fixtures.h"
 #include "kernels/lees_edwards.h"
@@ -144,6 +145,25 @@ TEST(LeesEdwards, TangentialSpringSurvivesACrossing) {
   }
   EXPECT_GT(max_spring, 1e-6);
   EXPECT_GE(m.across.crossings - before, 1) << "a grain of the straddling pair should cross";
+}
+
+// nearest_integer is std::nearbyint except in the portable build (SSE2, no SSE4.1 rounding), where
+// it is an addition trick: ties go to even, values either side of a half integer and the largest
+// separations a cell can hold round as nearbyint does, in both signs.
+TEST(LeesEdwards, NearestIntegerRoundsAsNearbyint) {
+  std::vector<double> values = {0.0, 0.25, 0.5, 1.5, 2.5, 0.49999999999999994, 1.0000000000000002,
+                                3.4999999999999996, 7.5, 1e6 + 0.5, 0x1p50 + 0.5, 0x1p51 - 0.5};
+  for (int k = -64; k <= 64; ++k) {
+    values.push_back(k / 8.0);
+    values.push_back(std::nextafter(k + 0.5, 1e300));
+    values.push_back(std::nextafter(k + 0.5, -1e300));
+  }
+  for (const double v : values)
+    for (const double s : {v, -v}) {
+      EXPECT_EQ(nearest_integer(s), std::nearbyint(s)) << s;
+      EXPECT_EQ(std::fabs(nearest_integer(s)), std::fabs(std::nearbyint(s))) << s;
+    }
+  EXPECT_TRUE(std::isnan(nearest_integer(std::nan(""))));
 }
 
 }  // namespace
