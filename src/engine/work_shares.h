@@ -39,12 +39,12 @@ class WorkShares {
   }
 
   /// Thread t's next run of units [first, last): from the front of its own share, half of what is
-  /// left there (so a thread's blocks run on across units, and the claims shrink toward the end),
-  /// or else one unit from the back of another's share. False when every unit is taken. A team
-  /// smaller than the `threads` of reset (a nested region) still runs every unit: the shares of
-  /// missing threads are taken from the back.
+  /// left there (so a thread's blocks run on across units, and the claims shrink toward the end;
+  /// all of it when reset for one thread), or else one unit from the back of another's share.
+  /// False when every unit is taken. A team smaller than the `threads` of reset (a nested region)
+  /// still runs every unit: the shares of missing threads are taken from the back.
   bool next(int t, std::size_t& first, std::size_t& last) {
-    if (t < threads_ && take_front(shares_[t], first, last)) return true;
+    if (t < threads_ && take_front(shares_[t], threads_ == 1, first, last)) return true;
     for (int k = 1; k <= threads_; ++k) {
       const int victim = (t + k) % threads_;
       if (take_back(shares_[victim], first)) {
@@ -67,10 +67,12 @@ class WorkShares {
   static std::size_t front_of(std::uint64_t r) { return static_cast<std::size_t>(r & 0xFFFFFFFFu); }
   static std::size_t back_of(std::uint64_t r) { return static_cast<std::size_t>(r >> 32); }
 
-  static bool take_front(Share& s, std::size_t& first, std::size_t& last) {
+  static bool take_front(Share& s, bool alone, std::size_t& first, std::size_t& last) {
     std::uint64_t r = s.range.load(std::memory_order_relaxed);
     while (front_of(r) < back_of(r)) {
-      const std::size_t claim = std::max<std::size_t>(1, (back_of(r) - front_of(r)) / 2);
+      // Alone, nobody takes from the back: the whole share in one run.
+      const std::size_t left = back_of(r) - front_of(r);
+      const std::size_t claim = alone ? left : std::max<std::size_t>(1, left / 2);
       if (s.range.compare_exchange_weak(r, pack(front_of(r) + claim, back_of(r)),
                                         std::memory_order_relaxed)) {
         first = front_of(r);
