@@ -32,6 +32,18 @@ inline std::size_t force_segment_count(std::size_t grain_count) {
   return (grain_count + kForceSegment - 1) / kForceSegment;
 }
 
+/// Runs work(first, last) over every run of units the shares hand out, on `threads` threads (the
+/// shares reset for that many).
+template <class Work>
+void run_shares(WorkShares& shares, int threads, const Work& work) {
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    const int t = omp_get_thread_num();
+    std::size_t first = 0, last = 0;
+    while (shares.next(t, first, last)) work(first, last);
+  }
+}
+
 /// Grains per work unit of the grain pass: one block of integrate_grains (a multiple of 16, so
 /// every unit starts its SIMD loops on an aligned grain).
 inline constexpr std::size_t kGrainUnit = detail::kGrainBlock;
@@ -51,24 +63,18 @@ PairSums run_pair_pass_units(const LeesEdwardsBox& box, const ContactParameters&
   });
   if constexpr (kSample) scratch.segment_sums.assign(segments, PairSums{});
   PairSums* per_segment = scratch.segment_sums.data();
-  WorkShares& shares = scratch.shares;
-#pragma omp parallel num_threads(threads) if (threads > 1)
-  {
-    const int t = omp_get_thread_num();
-    std::size_t first = 0, last = 0;
-    while (shares.next(t, first, last)) {
-      if constexpr (kSample) {
-        // One call per segment, so each segment's contact sums are its own.
-        for (std::size_t s = first; s < last; ++s)
-          per_segment[s] = compute_segment_forces<Law, Real, true>(box, law, dt, in, out, row_start,
-                                                                   grain_count, s, s + 1, sums);
-      } else {
-        // Pair blocks run on across the run's segments.
-        compute_segment_forces<Law, Real, false>(box, law, dt, in, out, row_start, grain_count,
-                                                 first, last, sums);
-      }
+  run_shares(scratch.shares, threads, [&](std::size_t first, std::size_t last) {
+    if constexpr (kSample) {
+      // One call per segment, so each segment's contact sums are its own.
+      for (std::size_t s = first; s < last; ++s)
+        per_segment[s] = compute_segment_forces<Law, Real, true>(box, law, dt, in, out, row_start,
+                                                                 grain_count, s, s + 1, sums);
+    } else {
+      // Pair blocks run on across the run's segments.
+      compute_segment_forces<Law, Real, false>(box, law, dt, in, out, row_start, grain_count, first,
+                                               last, sums);
     }
-  }
+  });
   PairSums total;
   if constexpr (kSample)
     for (std::size_t s = 0; s < segments; ++s) total += per_segment[s];
@@ -87,22 +93,16 @@ GrainSums run_grain_pass_units(const GrainPassControl& c, const GrainPassInput& 
   });
   scratch.unit_sums.assign(units, GrainSums{});
   GrainSums* per_unit = scratch.unit_sums.data();
-  WorkShares& shares = scratch.shares;
-#pragma omp parallel num_threads(threads) if (threads > 1)
-  {
-    const int t = omp_get_thread_num();
-    std::size_t first = 0, last = 0;
-    while (shares.next(t, first, last)) {
-      // Sampled steps sum the kinetic terms per unit (a fixed order); otherwise only the maximum
-      // displacement and the crossing count are used, whose totals do not depend on the grouping.
-      const std::size_t step = kSample ? 1 : last - first;
-      for (std::size_t u = first; u < last; u += step) {
-        const std::size_t lo = u * kGrainUnit;
-        const std::size_t hi = std::min(grain_count, (u + step) * kGrainUnit);
-        per_unit[u] = integrate_grains<kFriction, kSample>(c, in, s, lo, hi);
-      }
+  run_shares(scratch.shares, threads, [&](std::size_t first, std::size_t last) {
+    // Sampled steps sum the kinetic terms per unit (a fixed order); otherwise only the maximum
+    // displacement and the crossing count are used, whose totals do not depend on the grouping.
+    const std::size_t step = kSample ? 1 : last - first;
+    for (std::size_t u = first; u < last; u += step) {
+      const std::size_t lo = u * kGrainUnit;
+      const std::size_t hi = std::min(grain_count, (u + step) * kGrainUnit);
+      per_unit[u] = integrate_grains<kFriction, kSample>(c, in, s, lo, hi);
     }
-  }
+  });
   GrainSums total;
   for (std::size_t u = 0; u < units; ++u) {
     const GrainSums& p = per_unit[u];

@@ -43,31 +43,20 @@ PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& pa
   const PairForceInput in = pair_force_input(grains, list);
   const PairForceOutput out = pair_force_output(list);
   const SegmentSums sums = segment_sums(list);
-  const std::int64_t* rows = list.row_start.data();
-  const std::size_t n = grain_count;
-  const ContactParameters& law = params.law;
-  const double dt = params.dt;
-  PassScratch& w = scratch;
-  if (params.friction) {
-    if (params.precision == Precision::Mixed)
-      return sample ? run_pair_pass_units<FrictionalLaw, float, true>(box, law, dt, in, out, sums,
-                                                                      rows, n, w)
-                    : run_pair_pass_units<FrictionalLaw, float, false>(box, law, dt, in, out, sums,
-                                                                       rows, n, w);
-    return sample ? run_pair_pass_units<FrictionalLaw, double, true>(box, law, dt, in, out, sums,
-                                                                     rows, n, w)
-                  : run_pair_pass_units<FrictionalLaw, double, false>(box, law, dt, in, out, sums,
-                                                                      rows, n, w);
-  }
-  if (params.precision == Precision::Mixed)
-    return sample ? run_pair_pass_units<FrictionlessLaw, float, true>(box, law, dt, in, out, sums,
-                                                                      rows, n, w)
-                  : run_pair_pass_units<FrictionlessLaw, float, false>(box, law, dt, in, out, sums,
-                                                                       rows, n, w);
-  return sample ? run_pair_pass_units<FrictionlessLaw, double, true>(box, law, dt, in, out, sums,
-                                                                     rows, n, w)
-                : run_pair_pass_units<FrictionlessLaw, double, false>(box, law, dt, in, out, sums,
-                                                                      rows, n, w);
+  // The kernel for the scene's law and precision, with or without the stress sums.
+  auto pass = [&]<class Law, class Real>() {
+    const auto run = [&]<bool kSample>() {
+      return run_pair_pass_units<Law, Real, kSample>(box, params.law, params.dt, in, out, sums,
+                                                     list.row_start.data(), grain_count, scratch);
+    };
+    return sample ? run.template operator()<true>() : run.template operator()<false>();
+  };
+  const bool mixed = params.precision == Precision::Mixed;
+  if (params.friction)
+    return mixed ? pass.template operator()<FrictionalLaw, float>()
+                 : pass.template operator()<FrictionalLaw, double>();
+  return mixed ? pass.template operator()<FrictionlessLaw, float>()
+               : pass.template operator()<FrictionlessLaw, double>();
 }
 
 }  // namespace
