@@ -446,6 +446,11 @@ PairSums compute_pair_forces(const LeesEdwardsBox& box, const ContactParameters&
 /// measured too: more far pairs, or local sums that no longer fit in L1, cost more.
 inline constexpr std::size_t kForceSegment = 256;
 
+/// Force segments of `grain_count` grains (the last one may be short).
+inline std::size_t force_segment_count(std::size_t grain_count) {
+  return (grain_count + kForceSegment - 1) / kForceSegment;
+}
+
 /// Per-grain sums of the terms of the pairs within one segment: force (x, y) and the tangential
 /// force sum (frictional only; torque = -R sum F_t).
 struct SegmentSums {
@@ -611,7 +616,7 @@ PairSums compute_segment_forces(const LeesEdwardsBox& box, const ContactParamete
 inline std::pair<std::size_t, std::size_t> segment_share(const std::int64_t* row_start,
                                                          std::size_t grain_count, int t,
                                                          int threads) {
-  const std::size_t segments = (grain_count + kForceSegment - 1) / kForceSegment;
+  const std::size_t segments = force_segment_count(grain_count);
   const std::int64_t pairs = row_start[grain_count];
   // The first segment whose first pair is at or past the share's target pair.
   auto boundary = [&](int k) -> std::size_t {

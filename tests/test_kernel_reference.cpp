@@ -337,7 +337,7 @@ TEST(KernelReference, SegmentSumsDoNotDependOnTheSplit) {
       const PairForceInput in = pair_force_input(g, l);
       const PairForceOutput out = pair_force_output(l);
       const SegmentSums sums = segment_sums(l);
-      const std::size_t n = g.size(), segments = (n + kForceSegment - 1) / kForceSegment;
+      const std::size_t n = g.size(), segments = force_segment_count(n);
       for (std::size_t s = segments; s-- > 0;) {
         if (friction)
           compute_segment_forces<FrictionalLaw, double, false>(

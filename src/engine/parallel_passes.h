@@ -28,10 +28,6 @@ struct PassScratch {
   std::vector<GrainSums> unit_sums;
 };
 
-inline std::size_t force_segment_count(std::size_t grain_count) {
-  return (grain_count + kForceSegment - 1) / kForceSegment;
-}
-
 /// Runs work(first, last) over every run of units the shares hand out, on `threads` threads (the
 /// shares reset for that many).
 template <class Work>
