@@ -446,6 +446,12 @@ PairSums compute_pair_forces(const LeesEdwardsBox& box, const ContactParameters&
 /// measured too: more far pairs, or local sums that no longer fit in L1, cost more.
 inline constexpr std::size_t kForceSegment = 256;
 
+/// Whether pair (i, j) joins grains of different force segments: its j term is then summed by the
+/// grain pass (a "far" pair), not by sum_segment.
+inline bool crosses_segments(std::int32_t i, std::int32_t j) {
+  return static_cast<std::size_t>(i) / kForceSegment != static_cast<std::size_t>(j) / kForceSegment;
+}
+
 /// Force segments of `grain_count` grains (the last one may be short).
 inline std::size_t force_segment_count(std::size_t grain_count) {
   return (grain_count + kForceSegment - 1) / kForceSegment;

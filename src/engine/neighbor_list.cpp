@@ -267,10 +267,7 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
   }
   carry_history(grains, law, by_slot);
   index_far(n);
-  // The forces are zero until the next pair pass, and so are their sums.
-  near_fx.assign(n, 0.0);
-  near_fy.assign(n, 0.0);
-  near_ft.assign(friction_ ? n : 0, 0.0);
+  clear_near_sums(n);  // the forces are zero until the next pair pass, and so are their sums
   built_ids_.assign(grains.id.begin(), grains.id.end());
 
   strain_since_build = 0;
@@ -284,17 +281,23 @@ void NeighborList::index_far(std::size_t n) {
   // A counting sort of the far pairs by j; each j's pairs stay in list order.
   row_count_.assign(n + 1, 0);
   for (std::size_t p = 0; p < pairs(); ++p)
-    if (pair_i[p] / kForceSegment != pair_j[p] / kForceSegment) ++row_count_[pair_j[p] + 1];
+    if (crosses_segments(pair_i[p], pair_j[p])) ++row_count_[pair_j[p] + 1];
   for (std::size_t g = 0; g < n; ++g) row_count_[g + 1] += row_count_[g];
   far_grain.resize(row_count_[n]);
   far_pair.resize(row_count_[n]);
   for (std::size_t p = 0; p < pairs(); ++p) {
     const std::int32_t j = pair_j[p];
-    if (pair_i[p] / kForceSegment == j / kForceSegment) continue;
+    if (!crosses_segments(pair_i[p], j)) continue;
     const std::int64_t k = row_count_[j]++;
     far_grain[k] = j;
     far_pair[k] = static_cast<std::int32_t>(p);
   }
+}
+
+void NeighborList::clear_near_sums(std::size_t n) {
+  near_fx.assign(n, 0.0);
+  near_fy.assign(n, 0.0);
+  near_ft.assign(friction_ ? n : 0, 0.0);
 }
 
 void NeighborList::index_pairs(std::size_t n) {
@@ -303,9 +306,7 @@ void NeighborList::index_pairs(std::size_t n) {
   for (std::size_t g = 0; g < n; ++g) row_start[g + 1] += row_start[g];
   index_far(n);
   // The near sums of the forces as stored, by the pair pass's own function: the same bits.
-  near_fx.assign(n, 0.0);
-  near_fy.assign(n, 0.0);
-  near_ft.assign(friction_ ? n : 0, 0.0);
+  clear_near_sums(n);
   const SegmentSums sums{near_fx.data(), near_fy.data(), near_ft.data()};
   for (std::size_t first = 0; first < n; first += kForceSegment) {
     const std::size_t last = std::min(n, first + kForceSegment);

@@ -82,6 +82,7 @@ class NeighborList {
   void carry_history(const Grains& grains, const ContactParameters& law, bool by_slot);
   void collect_history(const Grains& grains);
   void index_far(std::size_t grain_count);
+  void clear_near_sums(std::size_t grain_count);
 
   double skin_ = 0.3, max_diameter_ = 1.2;
   bool friction_ = true;
