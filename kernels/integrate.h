@@ -5,7 +5,9 @@
 // (v(n), used for sampled kinetic stress), kicks to v(n + 1/2), drifts, applies the affine cell
 // deformation of the servo, brings grains back into the Lees–Edwards cell and accumulates the
 // displacements the skin test and the MSD need. One read and one write of every grain array per
-// step, plus the grain view the next pair pass reads (pair_forces.h).
+// step, plus the grain view the next pair pass reads (pair_forces.h). The velocity estimate v~ is
+// written to the view only: the grain arrays' copy of it is refreshed from the view when a reader
+// needs it (Simulation::sync_velocity_estimates), which saves three of the pass's eleven streams.
 //
 // Scheme (velocity Verlet in leapfrog form, ARCHITECTURE.md): the state between steps is x(n),
 // v(n - 1/2) and the pair forces F(n) = F(x(n), v(n - 1/2)).
@@ -46,15 +48,13 @@ struct GrainPassState {
   double* __restrict y;
   double* __restrict vx;
   double* __restrict vy;
-  double* __restrict omega;   ///< frictional only
-  double* __restrict vx_est;  ///< v(n + 1) estimate for the next pair pass
-  double* __restrict vy_est;
-  double* __restrict omega_est;  ///< frictional only
-  double* __restrict skin_ux;    ///< non-affine displacement since the list was built
+  double* __restrict omega;    ///< frictional only
+  double* __restrict skin_ux;  ///< non-affine displacement since the list was built
   double* __restrict skin_uy;
   double* __restrict displacement_y;  ///< each grain's own accumulated y motion (for the MSD)
-  /// Optional: the grain view the next pair pass reads (pair_forces.h), written as grains move.
-  double* __restrict view = nullptr;
+  /// The grain view the next pair pass reads (pair_forces.h), written as grains move: positions,
+  /// the v(n + 1) estimate (held nowhere else) and radii.
+  double* __restrict view;
 };
 
 struct GrainPassControl {
@@ -117,9 +117,6 @@ GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
   double* __restrict pvx = s.vx;
   double* __restrict pvy = s.vy;
   double* __restrict pomega = s.omega;
-  double* __restrict pvx_est = s.vx_est;
-  double* __restrict pvy_est = s.vy_est;
-  double* __restrict pomega_est = s.omega_est;
   double* __restrict pskin_ux = s.skin_ux;
   double* __restrict pskin_uy = s.skin_uy;
   double* __restrict pdisplacement_y = s.displacement_y;
@@ -127,6 +124,9 @@ GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
   // Below this x, x / L rounds below 1 (with a wide margin), so wrap_into_cell leaves x alone.
   const double x_inside = after.length * (1.0 - 0x1p-40);
   alignas(64) double block_fx[kGrainBlock], block_fy[kGrainBlock], block_ft[kGrainBlock];
+  // The block's v(n + 1) estimates, on their way to the view.
+  alignas(64) double block_vx_est[kGrainBlock], block_vy_est[kGrainBlock];
+  alignas(64) double block_omega_est[kGrainBlock];
   // 64-bit like every other value of the integration loop, so its vector length is 8 doubles and a
   // grain's arithmetic does not depend on where a block ends (remainder loops contract
   // multiply-adds differently).
@@ -183,7 +183,7 @@ GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
       if constexpr (kFriction) {
         const double w = (pomega[g] + dt * alpha) * decay;
         pomega[g] = w;
-        pomega_est[g] = w + half_dt * alpha;
+        block_omega_est[k] = w + half_dt * alpha;
       }
       // Non-affine motion (the skin test) and own y motion (the MSD) exclude the servo's remap.
       const double ux = pskin_ux[g] + dt * (vx - shear_rate * (y0 - mid_height));
@@ -204,8 +204,8 @@ GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
       const bool inside = (x >= 0.0) & (x < x_inside) & (y >= 0.0) & (y < after.height);
       outside[k] = inside ? 0 : 1;
       leaving += inside ? 0 : 1;
-      pvx_est[g] = vx + half_dt * ax;
-      pvy_est[g] = vy + half_dt * ay;
+      block_vx_est[k] = vx + half_dt * ax;
+      block_vy_est[k] = vy + half_dt * ay;
       px[g] = x;
       py[g] = y;
       pvx[g] = vx;
@@ -220,15 +220,15 @@ GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
         double x = px[g], y = py[g], vx = pvx[g];
         crossings += wrap_into_cell(after, x, y, vx) != 0 ? 1 : 0;
         // After the wrap: a grain that crossed carries its velocity in the frame of its new image.
-        pvx_est[g] = vx + half_dt * (block_fx[k] * inv_mass[g]);
+        block_vx_est[k] = vx + half_dt * (block_fx[k] * inv_mass[g]);
         px[g] = x;
         py[g] = y;
         pvx[g] = vx;
       }
     }
-    if (s.view != nullptr)
-      store_grain_view(s.view, first, count, px, py, pvx_est, pvy_est,
-                       kFriction ? pomega_est : nullptr, radius);
+    store_grain_view(s.view + GrainView::kStride * first, 0, count, px + first, py + first,
+                     block_vx_est, block_vy_est, kFriction ? block_omega_est : nullptr,
+                     radius + first);
   }
   GrainSums sums;
   sums.kinetic_xx = kxx;

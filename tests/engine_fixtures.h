@@ -56,23 +56,25 @@ inline std::size_t slot_of(const Simulation& sim, std::int64_t id) {
 struct PairRecord {
   double fx, fy, ft, spring;
 };
-inline std::map<std::pair<std::int64_t, std::int64_t>, PairRecord> pair_records(const Simulation& sim) {
+inline std::map<std::pair<std::int64_t, std::int64_t>, PairRecord> pair_records(
+    const Simulation& sim) {
   std::map<std::pair<std::int64_t, std::int64_t>, PairRecord> out;
   const auto& l = sim.list;
   for (std::size_t p = 0; p < l.pairs(); ++p) {
     const std::int64_t a = sim.grains.id[l.pair_i[p]], b = sim.grains.id[l.pair_j[p]];
     const double sign = a < b ? 1.0 : -1.0;  // the force is stored on pair_j
     const bool friction = !l.ft.empty();
-    out[{std::min(a, b), std::max(a, b)}] = {sign * l.fx[p], sign * l.fy[p],
-                                             friction ? l.ft[p] : 0.0, friction ? l.spring[p] : 0.0};
+    out[{std::min(a, b), std::max(a, b)}] = {
+        sign * l.fx[p], sign * l.fy[p], friction ? l.ft[p] : 0.0, friction ? l.spring[p] : 0.0};
   }
   return out;
 }
 
 /// A dense random packing: grains placed at low packing, then compressed isotropically to
 /// `packing` with damping, in a cell of the given shape.
-inline void dense_packing(Simulation& sim, std::int64_t n, double aspect, double packing, bool friction,
-                          std::uint64_t seed, double shear_rate = 0.0, double polydispersity = 0.2) {
+inline void dense_packing(Simulation& sim, std::int64_t n, double aspect, double packing,
+                          bool friction, std::uint64_t seed, double shear_rate = 0.0,
+                          double polydispersity = 0.2) {
   std::mt19937_64 rng(seed);
   const std::vector<double> d = draw_diameters(n, polydispersity, rng);
   make_grains(sim.grains, d, friction);
@@ -97,6 +99,7 @@ inline void dense_packing(Simulation& sim, std::int64_t n, double aspect, double
   sim.control = CellControl::Fixed;
   sim.velocity_decay_time = 0;
   sim.box.shear_rate = shear_rate;
+  sim.sync_velocity_estimates();  // vy_est and omega_est are kept as the steps left them
   for (std::size_t k = 0; k < sim.grains.size(); ++k) {
     sim.grains.vx[k] += streaming_velocity(sim.box, sim.grains.y[k]);
     sim.grains.vx_est[k] = sim.grains.vx[k];

@@ -49,7 +49,8 @@ TEST(PairKernel, ForceOfAnOverlappingPairMatchesHandValue) {
   Simulation sim;
   const auto p = testing::default_parameters(true);
   // Two unit disks 0.95 apart along x, j moving towards i at 0.2: overlap 0.05.
-  testing::set_up(sim, {GrainSpec{4.0, 5.0, 1.0}, GrainSpec{4.95, 5.0, 1.0, -0.2, 0.0}}, {10, 10, 0, 0}, p);
+  testing::set_up(sim, {GrainSpec{4.0, 5.0, 1.0}, GrainSpec{4.95, 5.0, 1.0, -0.2, 0.0}},
+                  {10, 10, 0, 0}, p);
   const auto records = testing::pair_records(sim);
   ASSERT_EQ(records.size(), 1u);
   const auto& r = records.begin()->second;
@@ -65,8 +66,10 @@ TEST(PairKernel, NoForceBeyondContact) {
   Simulation sim;
   for (bool friction : {true, false}) {
     // Listed (within the skin) but a hair apart, approaching fast: no force at all.
-    testing::set_up(sim, {GrainSpec{4.0, 5.0, 1.0, 0.0, 0.0, 3.0}, GrainSpec{5.0 + 1e-9, 5.0, 1.0, -5.0, 1.0, -2.0}},
-                    {10, 10, 0, 0}, testing::default_parameters(friction));
+    testing::set_up(
+        sim,
+        {GrainSpec{4.0, 5.0, 1.0, 0.0, 0.0, 3.0}, GrainSpec{5.0 + 1e-9, 5.0, 1.0, -5.0, 1.0, -2.0}},
+        {10, 10, 0, 0}, testing::default_parameters(friction));
     ASSERT_EQ(sim.list.pairs(), 1u);
     const auto r = testing::pair_records(sim).begin()->second;
     EXPECT_EQ(r.fx, 0.0);
@@ -106,7 +109,9 @@ TEST(PairKernel, NewtonsThirdLawOnADensePacking) {
       py0 += sim.grains.mass[g] * vy0[g];
     }
     sim.box.shear_rate = 0.0;  // momentum across Lees-Edwards images is not conserved: switch off
-    for (std::size_t k = 0; k < sim.grains.size(); ++k) sim.grains.vx[k] = sim.grains.vx_est[k] = vx0[k] - 0.0;
+    sim.sync_velocity_estimates();
+    for (std::size_t k = 0; k < sim.grains.size(); ++k)
+      sim.grains.vx[k] = sim.grains.vx_est[k] = vx0[k] - 0.0;
     double px1 = 0, py1 = 0, px_start = 0, py_start = 0;
     sim.recompute_forces();
     sim.full_step_velocities(vx0, vy0, w0);

@@ -236,6 +236,7 @@ TEST(SmallestCell, NeighbourListOnAFourByThreeGridMissesNoContact) {
     // Agitated, so that grains cross the edges often.
     std::mt19937_64 rng(11);
     std::normal_distribution<double> kick(0.0, 0.7);
+    sim.sync_velocity_estimates();
     for (std::size_t k = 0; k < sim.grains.size(); ++k) {
       sim.grains.vx[k] = sim.grains.vx_est[k] = sim.grains.vx[k] + kick(rng);
       sim.grains.vy[k] = sim.grains.vy_est[k] = kick(rng);

@@ -127,6 +127,7 @@ Simulation sheared_packing(bool friction) {
   Simulation sim;
   testing::dense_packing(sim, 400, 1.0, 0.84, friction, 7, 0.3);
   for (int k = 0; k < 300; ++k) sim.advance();
+  sim.sync_velocity_estimates();
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-0.3, 0.3);
   Grains& g = sim.grains;
@@ -234,6 +235,7 @@ TEST(KernelReference, EngineStepMatchesScalarLoop) {
     ASSERT_EQ(sim.list.builds, before.list.builds) << "the step should not rebuild";
     // The pair pass's inputs: the moved grains, and the springs as they were before it.
     Simulation inputs = sim;
+    inputs.sync_velocity_estimates();  // the velocities the pair pass saw, from the grain view
     inputs.list.spring = before.list.spring;
     ReferenceSums ref_sums;
     const std::vector<PairResult> ref = reference_forces(inputs, true, ref_sums);

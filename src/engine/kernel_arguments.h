@@ -36,21 +36,13 @@ inline GrainPassInput grain_pass_input(const Grains& g, const NeighborList& l) {
           g.inv_inertia.data()};
 }
 
-/// The grain state the grain pass advances, and the grain view it writes for the next pair pass.
+/// The grain state the grain pass advances, and the grain view it writes for the next pair pass
+/// (with the velocity estimates, which it writes nowhere else:
+/// Simulation::sync_velocity_estimates).
 inline GrainPassState grain_pass_state(Grains& g, NeighborList& l) {
-  GrainPassState s{g.x.data(),
-                   g.y.data(),
-                   g.vx.data(),
-                   g.vy.data(),
-                   g.omega.data(),
-                   g.vx_est.data(),
-                   g.vy_est.data(),
-                   g.omega_est.data(),
-                   g.skin_ux.data(),
-                   g.skin_uy.data(),
-                   g.displacement_y.data()};
-  s.view = l.grain_view.data();
-  return s;
+  return {g.x.data(),         g.y.data(),       g.vx.data(),      g.vy.data(),
+          g.omega.data(),     g.skin_ux.data(), g.skin_uy.data(), g.displacement_y.data(),
+          l.grain_view.data()};
 }
 
 }  // namespace shearcell

@@ -499,6 +499,7 @@ void RunDriver::flush_output() {
 void RunDriver::write_checkpoint() {
   flush_output();
   io::CheckpointData data;
+  sim_.sync_velocity_estimates();
   SavingArchive a(data);
   visit(a);
   data.texts["config"] = config_text_;

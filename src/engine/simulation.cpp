@@ -103,6 +103,22 @@ void Simulation::recompute_forces() {
 
 void Simulation::compute_pair_forces(bool sample) {
   pending_pair_sums = run_pair_pass(box, params_, grains, list, scratch_, sample, true);
+  estimates_in_view_ = false;
+}
+
+void Simulation::sync_velocity_estimates() {
+  if (!estimates_in_view_) return;
+  const std::size_t n = grains.size();
+  const double* view = list.grain_view.data();
+  const bool rotation = grains.rotates();
+#pragma omp parallel for schedule(static)
+  for (std::size_t g = 0; g < n; ++g) {
+    const double* record = view + GrainView::kStride * g;
+    grains.vx_est[g] = record[GrainView::kVx];
+    grains.vy_est[g] = record[GrainView::kVy];
+    if (rotation) grains.omega_est[g] = record[GrainView::kOmega];
+  }
+  estimates_in_view_ = false;
 }
 
 void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
@@ -158,6 +174,7 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
   else
     g = sample ? run_grain_pass_units<false, true>(c, in, s, n, scratch_)
                : run_grain_pass_units<false, false>(c, in, s, n, scratch_);
+  estimates_in_view_ = true;
   crossings += g.crossings;
 
   Sample completed;
@@ -193,14 +210,16 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
   ++step;
   time += dt;
   const bool rebuild = rebuild_scheduled_ || list.needs_rebuild(g.max_skin_displacement_sq);
+  const bool sort = rebuild && (sort_scheduled_ || list.builds % params_.sort_interval == 0);
   if (rebuild) {
-    list.build(grains, box, params_.law,
-               sort_scheduled_ || list.builds % params_.sort_interval == 0);
+    // A re-sort permutes every grain array, the velocity estimates among them.
+    if (sort) sync_velocity_estimates();
+    list.build(grains, box, params_.law, sort);
     rebuild_scheduled_ = sort_scheduled_ = false;
   }
   sample_pending = step % params_.sample_interval == 0;
-  // A build may have re-sorted the grains: the view is then rewritten in the new order.
-  pending_pair_sums = run_pair_pass(box, params_, grains, list, scratch_, sample_pending, rebuild);
+  // A re-sort moved the grains to new slots: the view is then rewritten in the new order.
+  pending_pair_sums = run_pair_pass(box, params_, grains, list, scratch_, sample_pending, sort);
   if (sample && on_sample) on_sample(completed);
 }
 

@@ -90,8 +90,14 @@ class Simulation {
     rebuild_scheduled_ = true;
     sort_scheduled_ = sort;
   }
-  /// Recomputes the pair forces of the current state, e.g. after the velocities were reset.
+  /// Recomputes the pair forces of the current state, e.g. after the velocities were reset. The
+  /// grain arrays are the state, the velocity estimates included (see sync_velocity_estimates).
   void recompute_forces();
+  /// Copies the velocity estimates v~ (grains.vx_est, vy_est, omega_est) back from the grain view.
+  /// A step writes them to the view only (the pair pass reads nothing else), so after advance()
+  /// the arrays are stale until this is called: call it before reading them or changing some of
+  /// them. Checkpoints and re-sorts call it themselves. Cheap, and a no-op when already in sync.
+  void sync_velocity_estimates();
 
   double packing_fraction() const;
   double max_diameter() const;
@@ -104,7 +110,8 @@ class Simulation {
   SimulationParameters params_;
   double grain_area_ = 0;
   bool rebuild_scheduled_ = false, sort_scheduled_ = false;
-  PassScratch scratch_;  ///< work shares and per-unit reductions of the two passes
+  bool estimates_in_view_ = false;  ///< grains.*_est lag the view (written by the last grain pass)
+  PassScratch scratch_;             ///< work shares and per-unit reductions of the two passes
 };
 
 }  // namespace shearcell
