@@ -51,7 +51,9 @@ struct GrainPassState {
   double* __restrict omega;    ///< frictional only
   double* __restrict skin_ux;  ///< non-affine displacement since the list was built
   double* __restrict skin_uy;
-  double* __restrict displacement_y;  ///< each grain's own accumulated y motion (for the MSD)
+  /// Each grain's own accumulated y motion (for the MSD and saved frames); null: not tracked, for
+  /// a run that needs neither (the pass then skips that array).
+  double* __restrict displacement_y;
   /// The grain view the next pair pass reads (pair_forces.h), written as grains move: positions,
   /// the v(n + 1) estimate (held nowhere else) and radii.
   double* __restrict view;
@@ -81,17 +83,10 @@ namespace detail {
 inline constexpr std::size_t kGrainBlock = 256;
 }  // namespace detail
 
-/// The grain pass over grains [begin, end), in blocks of kGrainBlock, each in three stages: the
-/// force sums (the near sums, plus the far terms in a scalar loop), the integration proper as one
-/// `omp simd` loop over the block, and the Lees–Edwards wrap of the few grains that left the cell;
-/// then the block's grain view. Each grain's result is independent of the block it falls in: every
-/// value of the vector loop is 64-bit, so its vector length is 8, and blocks start on multiples of
-/// 8 when `begin` does (the engine's chunks start on multiples of 16), which leaves only the last
-/// grains of the array to the remainder loop.
-template <bool kFriction, bool kSample>
-GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
-                           const GrainPassState& s, std::size_t begin, std::size_t end) {
-  using detail::kGrainBlock;
+namespace detail {
+template <bool kFriction, bool kSample, bool kTrackY>
+GrainSums integrate_grain_blocks(const GrainPassControl& c, const GrainPassInput& in,
+                                 const GrainPassState& s, std::size_t begin, std::size_t end) {
   double kxx = 0, kxy = 0, kyy = 0, ke = 0, fl2 = 0, max_u2 = 0;
   std::int64_t crossings = 0;
   const double dt = c.dt, half_dt = 0.5 * c.dt;
@@ -194,7 +189,7 @@ GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
       // `omp simd` lowering, which then fails to vectorise.
       const double u2 = ux * ux + uy * uy;
       max_u2 = u2 > max_u2 ? u2 : max_u2;
-      pdisplacement_y[g] += dt * vy;
+      if constexpr (kTrackY) pdisplacement_y[g] += dt * vy;
       const double x = (px[g] + dt * vx) * scale_x;
       const double y = (y0 + dt * vy) * scale_y;
       // wrap_into_cell is the identity for a grain inside the cell, so only the few that left it
@@ -239,6 +234,22 @@ GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
   sums.max_skin_displacement_sq = max_u2;
   sums.crossings = crossings;
   return sums;
+}
+}  // namespace detail
+
+/// The grain pass over grains [begin, end), in blocks of kGrainBlock, each in three stages: the
+/// force sums (the near sums, plus the far terms in a scalar loop), the integration proper as one
+/// `omp simd` loop over the block, and the Lees–Edwards wrap of the few grains that left the cell;
+/// then the block's grain view. Each grain's result is independent of the block it falls in: every
+/// value of the vector loop is 64-bit, so its vector length is 8, and blocks start on multiples of
+/// 8 when `begin` does (the engine's chunks start on multiples of 16), which leaves only the last
+/// grains of the array to the remainder loop.
+template <bool kFriction, bool kSample>
+GrainSums integrate_grains(const GrainPassControl& c, const GrainPassInput& in,
+                           const GrainPassState& s, std::size_t begin, std::size_t end) {
+  return s.displacement_y != nullptr
+             ? detail::integrate_grain_blocks<kFriction, kSample, true>(c, in, s, begin, end)
+             : detail::integrate_grain_blocks<kFriction, kSample, false>(c, in, s, begin, end);
 }
 
 }  // namespace shearcell

@@ -51,8 +51,8 @@ TEST_P(ConfigErrors, ExitTwoWithOneMessageNamingTheKey) {
   const BadInput& c = GetParam();
   const auto dir = fresh_directory(std::string("bad-") + c.name);
   write_text(dir / "scene.toml", std::string(c.config));
-  const auto r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "out").string() +
-                               "' --quiet " + c.args,
+  const auto r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" +
+                               (dir / "out").string() + "' --quiet " + c.args,
                            dir);
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find(c.must_name), std::string::npos) << r.err;
@@ -82,7 +82,9 @@ TEST(Cli, MissingConfigAndUnwritableOutputAreRefused) {
   EXPECT_NE(r.err.find("nope.toml"), std::string::npos) << r.err;
   write_text(dir / "scene.toml", kTinyScene);
   write_text(dir / "a-file", "x");
-  r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "a-file" / "sub").string() + "' --quiet", dir);
+  r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" +
+                    (dir / "a-file" / "sub").string() + "' --quiet",
+                dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("--out"), std::string::npos) << r.err;
 }
@@ -92,7 +94,9 @@ TEST(Cli, AnExistingRunIsNeverOverwritten) {
   write_text(dir / "scene.toml", kTinyScene);
   std::filesystem::create_directories(dir / "out");
   write_text(dir / "out" / "run.h5", "precious");
-  const auto r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "out").string() + "' --quiet", dir);
+  const auto r = shearcell(
+      "run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "out").string() + "' --quiet",
+      dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
   EXPECT_EQ(read_text(dir / "out" / "run.h5"), "precious");
@@ -103,7 +107,9 @@ TEST(Cli, ForeignAndCorruptedCheckpointsAreRefused) {
   write_text(dir / "scene.toml", kTinyScene);
   std::filesystem::create_directories(dir / "out");
   write_text(dir / "out" / "checkpoint.h5", "this is not HDF5");
-  auto r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "out").string() + "' --resume --quiet", dir);
+  auto r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" +
+                         (dir / "out").string() + "' --resume --quiet",
+                     dir);
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find("checkpoint"), std::string::npos) << r.err;
   r = shearcell("info '" + (dir / "out" / "checkpoint.h5").string() + "'", dir);
@@ -122,8 +128,8 @@ std::map<std::string, std::vector<double>> run_contents(const std::filesystem::p
     out[p + "vx"] = f.vx;
     out[p + "vy"] = f.vy;
     out[p + "omega"] = f.omega;
-    out[p + "edges"] = {f.edges[0][0], f.edges[0][1], f.edges[1][0], f.edges[1][1], f.time,
-                        static_cast<double>(f.step)};
+    out[p + "edges"] = {f.edges[0][0], f.edges[0][1], f.edges[1][0],
+                        f.edges[1][1], f.time,        static_cast<double>(f.step)};
   }
   for (const auto& name : reader.observable_names()) {
     const auto o = reader.read_observable(name);
@@ -135,8 +141,8 @@ std::map<std::string, std::vector<double>> run_contents(const std::filesystem::p
 
 std::map<std::string, double> summary_without_timing(const std::filesystem::path& file) {
   auto m = io::SummaryJson::read_numbers(file);
-  for (const char* k : {"wall_seconds", "particle_steps_per_second", "threads", "analysis_wall_seconds",
-                        "analysis_cost_fraction"})
+  for (const char* k : {"wall_seconds", "particle_steps_per_second", "threads",
+                        "analysis_wall_seconds", "analysis_cost_fraction"})
     m.erase(k);
   return m;
 }
@@ -145,12 +151,15 @@ TEST(Cli, RestartIsBitIdentical) {
   const auto dir = fresh_directory("restart");
   write_text(dir / "scene.toml", kTinyScene);
   const std::string scene = "'" + (dir / "scene.toml").string() + "'";
-  auto r = shearcell("run " + scene + " --out '" + (dir / "straight").string() + "' --quiet --threads 1", dir);
+  auto r = shearcell(
+      "run " + scene + " --out '" + (dir / "straight").string() + "' --quiet --threads 1", dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  const auto steps = static_cast<long long>(io::SummaryJson::read_numbers(dir / "straight" / "summary.json").at("steps"));
+  const auto steps = static_cast<long long>(
+      io::SummaryJson::read_numbers(dir / "straight" / "summary.json").at("steps"));
   ASSERT_GT(steps, 10000);
   // Interrupted twice: once during preparation, once in the measured window.
-  const std::string split = "run " + scene + " --out '" + (dir / "split").string() + "' --quiet --threads 1";
+  const std::string split =
+      "run " + scene + " --out '" + (dir / "split").string() + "' --quiet --threads 1";
   r = shearcell(split + " --stop-after-steps " + std::to_string(steps / 2), dir);
   ASSERT_EQ(r.status, 0) << r.err;
   ASSERT_FALSE(std::filesystem::exists(dir / "split" / "summary.json"));
@@ -201,9 +210,10 @@ fit_from = 0.02
 )");
   const std::string scene = "'" + (dir / "scene.toml").string() + "'";
   for (int threads : {1, 2, 3}) {
-    const auto r = shearcell("run " + scene + " --out '" + (dir / std::to_string(threads)).string() +
-                                 "' --quiet --threads " + std::to_string(threads),
-                             dir);
+    const auto r =
+        shearcell("run " + scene + " --out '" + (dir / std::to_string(threads)).string() +
+                      "' --quiet --threads " + std::to_string(threads),
+                  dir);
     ASSERT_EQ(r.status, 0) << r.err;
   }
   const auto one = run_contents(dir / "1" / "run.h5");
@@ -219,6 +229,51 @@ fit_from = 0.02
     for (const auto& [key, value] : s1)
       EXPECT_TRUE(value == s.at(key) || (std::isnan(value) && std::isnan(s.at(key))))
           << key << " with " << threads << " threads: " << value << " against " << s.at(key);
+  }
+}
+
+// A run with no MSD and no saved frames does not track each grain's own y motion (the grain pass
+// skips that array): the flow itself must not notice. Same scene with the MSD on and off, no
+// frames: every observable row and every rheology figure of the summary equal, bit for bit.
+TEST(Cli, UntrackedDisplacementLeavesTheFlowUnchanged) {
+  const auto dir = fresh_directory("untracked");
+  const std::string base = R"(
+[cell]
+height = 8.0
+aspect = 1.25
+[flow]
+inertial_number = 0.1
+[run]
+steady_strain = 0.1
+measure_strain = 0.2
+[output]
+frame_interval = 0.0
+[analysis]
+vortices = false
+fit_from = 0.05
+)";
+  for (const char* msd : {"true", "false"}) {
+    write_text(dir / (std::string(msd) + ".toml"), base + "msd = " + msd + "\n");
+    const auto r = shearcell("run '" + (dir / (std::string(msd) + ".toml")).string() + "' --out '" +
+                                 (dir / msd).string() + "' --quiet --threads 1",
+                             dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+  }
+  const auto on = run_contents(dir / "true" / "run.h5");
+  const auto off = run_contents(dir / "false" / "run.h5");
+  std::size_t compared = 0;
+  for (const auto& [name, values] : off) {
+    ASSERT_TRUE(on.count(name)) << name;
+    EXPECT_TRUE(values == on.at(name)) << name << " differs without the displacement tracking";
+    ++compared;
+  }
+  EXPECT_GT(compared, 4u) << "the runs should share their observable rows";
+  const auto s_on = summary_without_timing(dir / "true" / "summary.json");
+  const auto s_off = summary_without_timing(dir / "false" / "summary.json");
+  for (const char* key : {"steps", "inertial_number", "effective_friction", "packing_fraction",
+                          "coordination", "velocity_fluctuation", "list_builds"}) {
+    ASSERT_TRUE(s_on.count(key) && s_off.count(key)) << key;
+    EXPECT_EQ(s_on.at(key), s_off.at(key)) << key;
   }
 }
 

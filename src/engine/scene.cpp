@@ -78,6 +78,10 @@ Scene resolve_scene(const SceneConfig& config) {
   sp.dt = config.run.timestep * s.shortest_contact;
   sp.skin = config.neighbor.skin;
   sp.sort_interval = config.neighbor.sort_interval;
+  // Only the MSD and the saved frames read each grain's own y motion: a run with neither (a speed
+  // benchmark, a rheology run) does not pay for it.
+  sp.track_displacement_y = config.analysis.msd ||
+                            (config.output.frame_interval && *config.output.frame_interval > 0);
   // Ten stress samples per contact duration feed the servo filter.
   sp.sample_interval = std::max<std::int64_t>(1, std::llround(0.1 / config.run.timestep));
   // The packing resists a strain with a stress of order k_n / 2: scaling the gain by 1000 / k_n keeps

@@ -165,7 +165,8 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
   // The grain pass writes the view the next pair pass reads, unless the list is rebuilt between.
   list.grain_view.resize(GrainView::kStride * n);
   const GrainPassInput in = grain_pass_input(grains, list);
-  const GrainPassState s = grain_pass_state(grains, list);
+  GrainPassState s = grain_pass_state(grains, list);
+  if (!params_.track_displacement_y) s.displacement_y = nullptr;
   const bool sample = sample_pending;
   GrainSums g;
   if (params_.friction)

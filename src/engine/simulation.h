@@ -53,6 +53,9 @@ struct SimulationParameters {
   double normal_stress_rate_cap = 0.1;
   double compression_rate = 1e-2;  ///< preparation: compression rate of a dilute packing, 1/t_i
   double target_packing = 0.8;     ///< IsotropicCompression stops shrinking here
+  /// Accumulate grains.displacement_y (the MSD and saved frames read it); off, the grain pass
+  /// skips the array and it stays as it was.
+  bool track_displacement_y = true;
 };
 
 class Simulation {
