@@ -7,7 +7,8 @@
 // displacements the skin test and the MSD need. One read and one write of every grain array per
 // step, plus the grain view the next pair pass reads (pair_forces.h). The velocity estimate v~ is
 // written to the view only: the grain arrays' copy of it is refreshed from the view when a reader
-// needs it (Simulation::sync_velocity_estimates), which saves three of the pass's eleven streams.
+// needs it (Simulation::sync_velocity_estimates), which saves three of the pass's eleven array
+// writes.
 //
 // Scheme (velocity Verlet in leapfrog form, ARCHITECTURE.md): the state between steps is x(n),
 // v(n - 1/2) and the pair forces F(n) = F(x(n), v(n - 1/2)).

@@ -16,7 +16,9 @@ struct Grains {
   AlignedVector<double> vx, vy;       ///< lab-frame velocity, half a step behind x (leapfrog)
   AlignedVector<double> omega;        ///< angular velocity (frictional scenes only; else empty)
   /// v(n + 1) estimated as v(n + 1/2) + dt/2 a(n): what the dashpot and the tangential spring see,
-  /// so the velocity-dependent forces carry no half-step lag (their error is O(dt^2)).
+  /// so the velocity-dependent forces carry no half-step lag (their error is O(dt^2)). While the
+  /// engine steps, the current values live in the grain view: see
+  /// Simulation::sync_velocity_estimates.
   AlignedVector<double> vx_est, vy_est, omega_est;
   AlignedVector<double> radius;       ///< in d
   AlignedVector<double> mass, inv_mass;

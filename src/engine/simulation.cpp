@@ -162,7 +162,7 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
       box,     after,   dt,
       scale_x, scale_y, velocity_decay_time > 0 ? std::exp(-dt / velocity_decay_time) : 1.0};
   const std::size_t n = grains.size();
-  // The grain pass writes the view the next pair pass reads, unless the list is rebuilt between.
+  // The grain pass writes the view the next pair pass reads (rewritten if a re-sort comes between).
   list.grain_view.resize(GrainView::kStride * n);
   const GrainPassInput in = grain_pass_input(grains, list);
   GrainPassState s = grain_pass_state(grains, list);
