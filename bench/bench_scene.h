@@ -60,6 +60,7 @@ inline Simulation build_packing(std::int64_t n, bool friction, std::uint64_t see
   sim.control = CellControl::Fixed;
   sim.velocity_decay_time = 0;
   sim.box.shear_rate = 0.01;
+  sim.sync_velocity_estimates();
   Grains& g = sim.grains;
   for (std::size_t k = 0; k < g.size(); ++k) {
     g.vx[k] = g.vx_est[k] = streaming_velocity(sim.box, g.y[k]);

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 #include "engine_fixtures.h"
@@ -248,6 +249,27 @@ TEST(KernelReference, EngineStepMatchesScalarLoop) {
     EXPECT_LT(worst, 1e-12 * scale) << threads << " threads";
   }
   omp_set_num_threads(1);
+}
+
+TEST(KernelReference, VelocityEstimatesComeBackFromTheGrainView) {
+  // A step writes v~ to the grain view only; the arrays get it back on request, and recomputing
+  // forces from arrays that were not brought back is refused.
+  Simulation sim = sheared_packing(true);
+  const Grains before = sim.grains;
+  sim.advance();
+  EXPECT_THROW(sim.recompute_forces(), std::logic_error);
+  sim.sync_velocity_estimates();
+  const Grains& g = sim.grains;
+  std::size_t moved = 0;
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const double* record = sim.list.grain_view.data() + GrainView::kStride * k;
+    ASSERT_EQ(g.vx_est[k], record[GrainView::kVx]) << "grain " << k;
+    ASSERT_EQ(g.vy_est[k], record[GrainView::kVy]) << "grain " << k;
+    ASSERT_EQ(g.omega_est[k], record[GrainView::kOmega]) << "grain " << k;
+    moved += g.vx_est[k] != before.vx_est[k] ? 1 : 0;
+  }
+  EXPECT_GT(moved, g.size() / 2) << "the step should have changed the estimates";
+  EXPECT_NO_THROW(sim.recompute_forces());
 }
 
 /// Per grain, the pair pass's near sum plus the far terms the grain pass adds, in its order.

@@ -318,6 +318,7 @@ void RunDriver::start_shear() {
   sim_.velocity_decay_time = 0;
   sim_.strain = 0;
   // A linear velocity profile, with the rotation of the affine flow.
+  sim_.sync_velocity_estimates();
   Grains& g = sim_.grains;
   for (std::size_t k = 0; k < g.size(); ++k) {
     g.vx[k] = g.vx_est[k] = streaming_velocity(sim_.box, g.y[k]);
@@ -529,6 +530,7 @@ void RunDriver::load_checkpoint() {
     throw InputError("--resume: the config differs from the checkpointed run's (checkpoint has '" + la +
                      "', the config gives '" + lb + "')");
   }
+  sim_.sync_velocity_estimates();  // the loaded arrays, not an earlier grain view, are the state
   sim_.grains.resize(static_cast<std::size_t>(scene_.grain_count), scene_.simulation.friction);
   sim_.set_parameters(scene_.simulation);  // the analyses read the step while loading
   LoadingArchive a(data, path.string());

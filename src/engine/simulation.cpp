@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 #include <vector>
 
 #include "kernels/integrate.h"
@@ -93,11 +94,18 @@ void Simulation::prime() {
   grains.vx_est = grains.vx;
   grains.vy_est = grains.vy;
   grains.omega_est = grains.omega;
+  estimates_in_view_ = false;  // set afresh from v, not taken from the view
   sample_pending = step % params_.sample_interval == 0;
   recompute_forces();
 }
 
 void Simulation::recompute_forces() {
+  // The arrays are the state here: after a step they hold stale estimates until synced, and a
+  // caller that changed the state without syncing first would get forces of a mixed state.
+  if (estimates_in_view_)
+    throw std::logic_error(
+        "Simulation::recompute_forces: the velocity estimates are still in the grain view; call "
+        "sync_velocity_estimates() before changing the state");
   compute_pair_forces(sample_pending);
 }
 

@@ -94,7 +94,8 @@ class Simulation {
     sort_scheduled_ = sort;
   }
   /// Recomputes the pair forces of the current state, e.g. after the velocities were reset. The
-  /// grain arrays are the state, the velocity estimates included (see sync_velocity_estimates).
+  /// grain arrays are the state, the velocity estimates included: after a step, call
+  /// sync_velocity_estimates() before changing them (std::logic_error otherwise).
   void recompute_forces();
   /// Copies the velocity estimates v~ (grains.vx_est, vy_est, omega_est) back from the grain view.
   /// A step writes them to the view only (the pair pass reads nothing else), so after advance()
