@@ -77,6 +77,18 @@ struct GrainSums {
   double fluctuation_sq = 0;
   double max_skin_displacement_sq = 0;
   std::int64_t crossings = 0;
+
+  /// Combines the sums of two sets of grains (in a caller-fixed order: the kinetic sums round).
+  GrainSums& operator+=(const GrainSums& o) {
+    kinetic_xx += o.kinetic_xx;
+    kinetic_xy += o.kinetic_xy;
+    kinetic_yy += o.kinetic_yy;
+    kinetic_energy += o.kinetic_energy;
+    fluctuation_sq += o.fluctuation_sq;
+    max_skin_displacement_sq = std::max(max_skin_displacement_sq, o.max_skin_displacement_sq);
+    crossings += o.crossings;
+    return *this;
+  }
 };
 
 namespace detail {

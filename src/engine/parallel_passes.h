@@ -100,17 +100,7 @@ GrainSums run_grain_pass_units(const GrainPassControl& c, const GrainPassInput& 
     }
   });
   GrainSums total;
-  for (std::size_t u = 0; u < units; ++u) {
-    const GrainSums& p = per_unit[u];
-    total.kinetic_xx += p.kinetic_xx;
-    total.kinetic_xy += p.kinetic_xy;
-    total.kinetic_yy += p.kinetic_yy;
-    total.kinetic_energy += p.kinetic_energy;
-    total.fluctuation_sq += p.fluctuation_sq;
-    total.max_skin_displacement_sq =
-        std::max(total.max_skin_displacement_sq, p.max_skin_displacement_sq);
-    total.crossings += p.crossings;
-  }
+  for (std::size_t u = 0; u < units; ++u) total += per_unit[u];
   return total;
 }
 
