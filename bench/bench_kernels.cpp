@@ -55,7 +55,8 @@ void BM_PairForces(benchmark::State& state) {
   const bool friction = Law::kFriction;
   const Precision precision = std::is_same_v<Real, float> ? Precision::Mixed : Precision::Double;
   Simulation sim = packing(state.range(0), friction, precision);
-  sim.recompute_forces();  // writes the grain view
+  sim.sync_velocity_estimates();  // the packing's last step left them in the grain view
+  sim.recompute_forces();         // writes the grain view
   PassScratch scratch;
   for (auto _ : state) {
     PairSums s = pair_pass<Law, Real, kSample>(sim, scratch);
