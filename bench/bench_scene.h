@@ -34,6 +34,7 @@ inline SimulationParameters reference_parameters(bool friction, Precision precis
   p.sample_interval = 4;  // as the run driver derives from run.timestep = 0.0255
   p.compression_rate = 0.2;
   p.target_packing = 0.82;
+  p.store_pair_forces = false;  // as a run: the pair pass keeps forces in cache only
   return p;
 }
 

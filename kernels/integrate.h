@@ -28,15 +28,14 @@ namespace shearcell {
 
 struct GrainPassInput {
   // Pair forces: each grain's sum over the pairs within its force segment (pair_forces.h,
-  // SegmentSums), and the list of the other ("far") pairs' j terms, sorted by grain then pair.
+  // SegmentSums), and the list of the other ("far") pairs' j terms, sorted by grain then pair:
+  // entry k adds far record far_slot[k] (kFarRecord doubles: F_x, F_y[, F_t]) to far_grain[k].
   const double* __restrict near_fx;
   const double* __restrict near_fy;
   const double* __restrict near_ft;  ///< frictional only
-  const double* __restrict pair_fx;
-  const double* __restrict pair_fy;
-  const double* __restrict pair_ft;  ///< frictional only
+  const double* __restrict far_force;
   const std::int32_t* __restrict far_grain;
-  const std::int32_t* __restrict far_pair;
+  const std::int32_t* __restrict far_slot;
   std::size_t far_count;
   const double* __restrict radius;
   const double* __restrict mass;
@@ -111,11 +110,10 @@ GrainSums integrate_grain_blocks(const GrainPassControl& c, const GrainPassInput
   const double* __restrict near_fx = in.near_fx;
   const double* __restrict near_fy = in.near_fy;
   const double* __restrict near_ft = in.near_ft;
-  const double* __restrict pair_fx = in.pair_fx;
-  const double* __restrict pair_fy = in.pair_fy;
-  const double* __restrict pair_ft = in.pair_ft;
+  const double* __restrict far_force = in.far_force;
   const std::int32_t* __restrict far_grain = in.far_grain;
-  const std::int32_t* __restrict far_pair = in.far_pair;
+  const std::int32_t* __restrict far_slot = in.far_slot;
+  constexpr std::size_t kRecord = kFarRecord<kFriction>;
   const double* __restrict radius = in.radius;
   const double* __restrict mass = in.mass;
   const double* __restrict inv_mass = in.inv_mass;
@@ -155,10 +153,10 @@ GrainSums integrate_grain_blocks(const GrainPassControl& c, const GrainPassInput
     const auto block_end = static_cast<std::int32_t>(first + count);
     for (; far < in.far_count && far_grain[far] < block_end; ++far) {
       const std::size_t k = static_cast<std::size_t>(far_grain[far]) - first;
-      const std::int32_t p = far_pair[far];
-      block_fx[k] += pair_fx[p];
-      block_fy[k] += pair_fy[p];
-      if constexpr (kFriction) block_ft[k] += pair_ft[p];
+      const double* record = far_force + kRecord * static_cast<std::size_t>(far_slot[far]);
+      block_fx[k] += record[0];
+      block_fy[k] += record[1];
+      if constexpr (kFriction) block_ft[k] += record[2];
     }
 
     // Stage 2.

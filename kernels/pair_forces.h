@@ -3,10 +3,12 @@
 // frictional and frictionless kernels, the double and mixed-precision kernels and the stress
 // sampling variant are instantiations of this one body.
 //
-// Phase one of the two-phase force evaluation: every listed pair writes its own force into per-pair
-// arrays (no write conflicts, so any split of [begin, end) over threads is race-free and the result
-// is independent of the split). Phase two (integrate.h) sums them per grain in a fixed order, which
-// makes the trajectory bit-identical for any thread count.
+// Phase one of the two-phase force evaluation: every listed pair computes its own force (no write
+// conflicts, so any split of [begin, end) over threads is race-free and the result is independent
+// of the split), and the per-grain sums are formed in a fixed order (here, per force segment, and
+// in integrate.h for the pairs between segments), which makes the trajectory bit-identical for any
+// thread count. In the step the forces live only in a thread's small ring buffer (PairForceRing)
+// until they are summed; storing them per pair is optional.
 //
 // Vectorisation. Pairs are processed in blocks of kPairBlock, each in four stages:
 //   0. load both grains of every pair into block buffers: from the grain view (one 64-byte record
@@ -59,7 +61,10 @@ struct GrainView {
 };
 
 struct PairForceOutput {
-  double* __restrict fx;  ///< force on j (its opposite acts on i)
+  /// Per pair: force on j (its opposite acts on i). compute_pair_forces requires them;
+  /// compute_segment_forces writes them only when not null (tests and diagnostics read them; the
+  /// step does not, and skipping these streams saves 24 bytes of writes per pair).
+  double* __restrict fx;
   double* __restrict fy;
   double* __restrict ft;      ///< tangential force on j along t (frictional laws only)
   double* __restrict spring;  ///< tangential spring xi, updated in place (frictional laws only)
@@ -457,49 +462,121 @@ inline std::size_t force_segment_count(std::size_t grain_count) {
   return (grain_count + kForceSegment - 1) / kForceSegment;
 }
 
-/// Per-grain sums of the terms of the pairs within one segment: force (x, y) and the tangential
-/// force sum (frictional only; torque = -R sum F_t).
+/// Doubles per far-force record: (F_x, F_y, F_t, unused) for frictional laws, (F_x, F_y) for
+/// frictionless ones, so that a record is one aligned vector store.
+template <bool kFriction>
+inline constexpr std::size_t kFarRecord = kFriction ? 4 : 2;
+
+/// What the segment sums write. Per grain, the sums of its terms of the pairs within its segment:
+/// force (x, y) and the tangential force sum (frictional only; torque = -R sum F_t). And the force
+/// of every pair leaving the segment (a "far" pair), as one record each in pair order: records
+/// [far_start[s], far_start[s + 1]) hold segment s's far pairs, record r the force of pair
+/// far_pair[r].
 struct SegmentSums {
   double* __restrict fx;
   double* __restrict fy;
   double* __restrict ft;  ///< frictional only
+  double* __restrict far_force;
+  const std::int64_t* __restrict far_start;
+  const std::int32_t* __restrict far_pair;
 };
+
+/// Where sum_segment reads pair p's force: at p - base of the three arrays. A segment's place in a
+/// thread's ring buffer (PairForceRing) in the step; the per-pair arrays themselves with base 0.
+struct PairForceSource {
+  const double* __restrict fx;
+  const double* __restrict fy;
+  const double* __restrict ft;  ///< frictional only
+  std::int64_t base = 0;
+};
+
+/// A thread's window of pair forces: three arrays of 2 x `size` doubles (`size` a multiple of the
+/// pair block, from pair_ring_size), 64-byte aligned. Blocks of the pair loop write their forces
+/// at their place modulo `size`, and each force segment is summed from here as soon as its last
+/// pair is done, while the forces are still in L1: the step never writes them to memory.
+struct PairForceRing {
+  double* __restrict fx;
+  double* __restrict fy;
+  double* __restrict ft;  ///< frictional only (may be null otherwise)
+  std::size_t size = 0;
+};
+
+/// The ring size compute_segment_forces needs for this list: the pairs of the largest segment plus
+/// a block, in whole blocks (a segment is summed when the block holding its last pair is done, and
+/// then all of its pairs must still be in the ring). The ring's arrays hold twice this: a segment
+/// that wraps around the end is summed from a copy of its head placed after the end, so that the
+/// sums read it contiguously. As small as that allows, so that it stays in L1: a ring of 4,096
+/// pairs made the one-thread step at N = 14,641 about 10 % slower than the per-pair arrays it
+/// replaces, this size within 3 % of them (and faster with two threads and at N = 58,000).
+inline std::size_t pair_ring_size(const std::int64_t* row_start, std::size_t grain_count) {
+  std::int64_t largest = 0;
+  for (std::size_t first = 0; first < grain_count; first += kForceSegment) {
+    const std::size_t last = std::min(grain_count, first + kForceSegment);
+    largest = std::max(largest, row_start[last] - row_start[first]);
+  }
+  constexpr std::size_t kBlock = detail::kPairBlock;
+  return (static_cast<std::size_t>(largest) + 2 * kBlock - 1) / kBlock * kBlock;
+}
 
 namespace detail {
 /// Scratch slots after a segment's grains, for the j terms of pairs leaving the segment.
 inline constexpr std::size_t kSegmentScratch = 8;
 }  // namespace detail
 
-/// Where pair p's j term goes in a segment's sums: j's place in the segment [base, base + count),
+/// Where pair q's j term goes in a segment's sums: j's place in the segment [base, base + count),
 /// or for a j beyond it (j > i >= base, so the offset is never negative), one of the scratch
 /// slots after it, rotating so that consecutive scratch updates do not wait on each other.
 inline std::size_t segment_slot(std::int32_t j, std::int64_t base, std::size_t count,
-                                std::int64_t p) {
+                                std::int64_t q) {
   const auto offset = static_cast<std::size_t>(j - base);
   // A select by mask, not `?:`: GCC turns that into a branch, mispredicted for far pairs.
   const std::size_t near = std::size_t{0} - static_cast<std::size_t>(offset < count);
-  const std::size_t scratch = count + (static_cast<std::size_t>(p) & (detail::kSegmentScratch - 1));
+  const std::size_t scratch = count + (static_cast<std::size_t>(q) & (detail::kSegmentScratch - 1));
   return (offset & near) | (scratch & ~near);
 }
 
 /// The near sums of the grains [first, last) of one segment (last - first <= kForceSegment), from
 /// the pair forces of their rows: per grain, the sum of its terms as j (pairs in earlier rows of
 /// the segment, ascending), plus the sum of its own row (ascending, from zero). A pair whose j lies
-/// beyond the segment adds its j term to a scratch slot instead, and is summed by the grain pass.
-/// The same function restores the sums from stored pair forces (NeighborList::index_pairs), which
-/// so come back bit for bit.
+/// beyond the segment adds its j term to a scratch slot instead; the forces of those pairs are
+/// then copied to the segment's far records, for the grain pass. The same function restores the
+/// sums and records from stored pair forces (NeighborList::sum_stored_forces), which so come back
+/// bit for bit.
 ///
 /// With SIMD, a grain's (x, y[, t]) is one vector record: each update is one read-modify-write
 /// instead of two or three, and each lane adds in the order of the scalar loop, so all three
-/// forms give the same bits.
+/// forms give the same bits. (Writing the far records in the same loop, one more store per pair,
+/// made it 11-15 % slower: the loop is bound by its instructions, not by memory. So did sending a
+/// far pair's term straight to its record instead of to a scratch slot, by a second select.)
 template <bool kFriction>
 inline void sum_segment(const std::int64_t* __restrict row_start,
-                        const std::int32_t* __restrict pair_j, const double* __restrict fx,
-                        const double* __restrict fy, const double* __restrict ft, std::size_t first,
-                        std::size_t last, const SegmentSums& out) {
+                        const std::int32_t* __restrict pair_j, const PairForceSource& in,
+                        std::size_t first, std::size_t last, const SegmentSums& out) {
   constexpr std::size_t kScratch = detail::kSegmentScratch;
+  constexpr std::size_t kRecord = kFarRecord<kFriction>;
   const std::size_t count = last - first;
   const auto base = static_cast<std::int64_t>(first);
+  // Pair p's force is at p - in.base; the loops count q = p - in.base.
+  const double* __restrict fx = in.fx;
+  const double* __restrict fy = in.fy;
+  const double* __restrict ft = in.ft;
+  const std::int64_t shift = in.base;
+  const std::int32_t* __restrict js = pair_j + shift;
+  // The far records: pair far_pair[r] for r in [far_start[s], far_start[s + 1]), in pair order.
+  {
+    const std::size_t s = first / kForceSegment;
+    double* __restrict far = out.far_force;
+    for (std::int64_t r = out.far_start[s]; r < out.far_start[s + 1]; ++r) {
+      const std::int64_t q = out.far_pair[r] - shift;
+      double* record = far + kRecord * static_cast<std::size_t>(r);
+      record[0] = fx[q];
+      record[1] = fy[q];
+      if constexpr (kFriction) {
+        record[2] = ft[q];
+        record[3] = 0.0;
+      }
+    }
+  }
 #if defined(__AVX__)
   if constexpr (kFriction) {
     alignas(64) double col[(kForceSegment + kScratch) * 4], row[kForceSegment * 4];
@@ -508,11 +585,11 @@ inline void sum_segment(const std::int64_t* __restrict row_start,
     const __m256d row_sign = _mm256_set_pd(0.0, 0.0, -0.0, -0.0);  // row terms: -F_x, -F_y, +F_t
     for (std::size_t k = 0; k < count; ++k) {
       __m256d sum = zero;
-      const std::int64_t row_end = row_start[first + k + 1];
-      for (std::int64_t p = row_start[first + k]; p < row_end; ++p) {
-        const __m256d f = _mm256_set_pd(0.0, ft[p], fy[p], fx[p]);  // lanes x, y, t, unused
+      const std::int64_t row_end = row_start[first + k + 1] - shift;
+      for (std::int64_t q = row_start[first + k] - shift; q < row_end; ++q) {
+        const __m256d f = _mm256_set_pd(0.0, ft[q], fy[q], fx[q]);  // lanes x, y, t, unused
         sum = _mm256_add_pd(sum, _mm256_xor_pd(f, row_sign));
-        double* c = col + 4 * segment_slot(pair_j[p], base, count, p);
+        double* c = col + 4 * segment_slot(js[q], base, count, q);
         _mm256_store_pd(c, _mm256_add_pd(_mm256_load_pd(c), f));
       }
       _mm256_store_pd(row + 4 * k, sum);
@@ -535,11 +612,11 @@ inline void sum_segment(const std::int64_t* __restrict row_start,
     const __m128d row_sign = _mm_set1_pd(-0.0);  // row terms are -F
     for (std::size_t k = 0; k < count; ++k) {
       __m128d sum = zero;
-      const std::int64_t row_end = row_start[first + k + 1];
-      for (std::int64_t p = row_start[first + k]; p < row_end; ++p) {
-        const __m128d f = _mm_set_pd(fy[p], fx[p]);  // lanes x, y
+      const std::int64_t row_end = row_start[first + k + 1] - shift;
+      for (std::int64_t q = row_start[first + k] - shift; q < row_end; ++q) {
+        const __m128d f = _mm_set_pd(fy[q], fx[q]);  // lanes x, y
         sum = _mm_add_pd(sum, _mm_xor_pd(f, row_sign));
-        double* c = col + 2 * segment_slot(pair_j[p], base, count, p);
+        double* c = col + 2 * segment_slot(js[q], base, count, q);
         _mm_store_pd(c, _mm_add_pd(_mm_load_pd(c), f));
       }
       _mm_store_pd(row + 2 * k, sum);
@@ -558,16 +635,16 @@ inline void sum_segment(const std::int64_t* __restrict row_start,
   for (std::size_t k = 0; k < count + kScratch; ++k) cx[k] = cy[k] = ct[k] = 0.0;
   for (std::size_t k = 0; k < count; ++k) {
     double sx = 0, sy = 0, st = 0;
-    const std::int64_t row_end = row_start[first + k + 1];
-    for (std::int64_t p = row_start[first + k]; p < row_end; ++p) {
-      const double px = fx[p], py = fy[p];
+    const std::int64_t row_end = row_start[first + k + 1] - shift;
+    for (std::int64_t q = row_start[first + k] - shift; q < row_end; ++q) {
+      const double px = fx[q], py = fy[q];
       sx -= px;
       sy -= py;
-      const std::size_t slot = segment_slot(pair_j[p], base, count, p);
+      const std::size_t slot = segment_slot(js[q], base, count, q);
       cx[slot] += px;
       cy[slot] += py;
       if constexpr (kFriction) {
-        const double pt = ft[p];
+        const double pt = ft[q];
         st += pt;
         ct[slot] += pt;
       }
@@ -584,36 +661,64 @@ inline void sum_segment(const std::int64_t* __restrict row_start,
 }
 
 /// Forces of the pairs of the grains in segments [segment_begin, segment_end) (rows in list
-/// order), then the segments' near sums, each as soon as its last pair is done. Pairs are
-/// blocked as in compute_pair_forces, from the first pair of segment_begin; a pair's force does
-/// not depend on the blocks (padding), so neither does anything else.
+/// order), then the segments' near sums and far records, each segment as soon as its last pair is
+/// done. Pairs are blocked as in compute_pair_forces, from the first pair of segment_begin, and
+/// each block's forces go to the ring (`ring.size` >= pair_ring_size of this list), and to the
+/// per-pair arrays of `out` too when those are given. A pair's force does not depend on the
+/// blocks (padding), so neither does anything else.
 template <class Law, class Real, bool kSample>
 PairSums compute_segment_forces(const LeesEdwardsBox& box, const ContactParameters& law, double dt,
                                 const PairForceInput& in, const PairForceOutput& out,
                                 const std::int64_t* __restrict row_start, std::size_t grain_count,
                                 std::size_t segment_begin, std::size_t segment_end,
-                                const SegmentSums& sums) {
+                                const SegmentSums& sums, const PairForceRing& ring) {
   const LeesEdwardsBox b = box;
   const detail::PairConstants<Real> c(law, dt);
   detail::PairAccumulator acc;
   auto segment_first = [&](std::size_t s) { return std::min(s * kForceSegment, grain_count); };
   const auto begin = static_cast<std::size_t>(row_start[segment_first(segment_begin)]);
   const auto end = static_cast<std::size_t>(row_start[segment_first(segment_end)]);
+  // Blocks start at multiples of kPairBlock from `begin`, and the ring's size is a multiple of
+  // kPairBlock, so a block never wraps around the ring's end; a segment may.
+  const bool store = out.fx != nullptr;
   std::size_t next = segment_begin;  // the first segment not yet summed
+  auto sum_next = [&] {
+    const std::size_t lo = segment_first(next), hi = segment_first(next + 1);
+    const std::int64_t first_pair = row_start[lo];
+    const std::size_t at =
+        static_cast<std::size_t>(first_pair - static_cast<std::int64_t>(begin)) % ring.size;
+    const std::size_t length = static_cast<std::size_t>(row_start[hi] - first_pair);
+    if (at + length > ring.size) {
+      // The segment runs on from the ring's end to its start: continue it past the end.
+      const std::size_t head = at + length - ring.size;
+      std::copy(ring.fx, ring.fx + head, ring.fx + ring.size);
+      std::copy(ring.fy, ring.fy + head, ring.fy + ring.size);
+      if constexpr (Law::kFriction) std::copy(ring.ft, ring.ft + head, ring.ft + ring.size);
+    }
+    const PairForceSource source{ring.fx + at, ring.fy + at,
+                                 Law::kFriction ? ring.ft + at : nullptr, first_pair};
+    sum_segment<Law::kFriction>(row_start, in.pair_j, source, lo, hi, sums);
+    ++next;
+  };
   for (std::size_t first = begin; first < end; first += detail::kPairBlock) {
     const std::size_t count = std::min(end - first, detail::kPairBlock);
-    detail::pair_block_at<Law, Real, kSample>(b, c, in, out, first, count, acc);
-    const auto done = static_cast<std::int64_t>(first + count);
-    while (next < segment_end && row_start[segment_first(next + 1)] <= done) {
-      sum_segment<Law::kFriction>(row_start, in.pair_j, out.fx, out.fy, out.ft, segment_first(next),
-                                  segment_first(next + 1), sums);
-      ++next;
+    const std::size_t at = (first - begin) % ring.size;
+    double* __restrict rfx = ring.fx + at;
+    double* __restrict rfy = ring.fy + at;
+    double* __restrict rft = Law::kFriction ? ring.ft + at : nullptr;
+    detail::pair_block<Law, Real, kSample>(
+        b, c, in, count, in.pair_i + first, in.pair_j + first, in.damping + first,
+        Law::kFriction ? out.spring + first : nullptr, rfx, rfy, rft, acc);
+    if (store) {
+      std::copy(rfx, rfx + count, out.fx + first);
+      std::copy(rfy, rfy + count, out.fy + first);
+      if constexpr (Law::kFriction) std::copy(rft, rft + count, out.ft + first);
     }
+    const auto done = static_cast<std::int64_t>(first + count);
+    while (next < segment_end && row_start[segment_first(next + 1)] <= done) sum_next();
   }
   // Segments without pairs (or a range with none) still need their sums (zeros).
-  for (; next < segment_end; ++next)
-    sum_segment<Law::kFriction>(row_start, in.pair_j, out.fx, out.fy, out.ft, segment_first(next),
-                                segment_first(next + 1), sums);
+  while (next < segment_end) sum_next();
   return detail::to_sums<kSample>(acc);
 }
 

@@ -116,6 +116,27 @@ TEST(Cli, ForeignAndCorruptedCheckpointsAreRefused) {
   EXPECT_EQ(r.status, 2) << r.err;
 }
 
+TEST(Cli, CheckpointWhoseForceSumsDoNotFitItsListIsRefused) {
+  // The force sums the next grain pass adds up are stored per grain and per far pair; sums of the
+  // wrong size for the stored list are a corrupted file, refused before anything is overwritten.
+  const auto dir = fresh_directory("force_sums");
+  write_text(dir / "scene.toml", kTinyScene);
+  const std::string run = "run '" + (dir / "scene.toml").string() + "' --out '" +
+                          (dir / "out").string() + "' --quiet --threads 1";
+  auto r = shearcell(run + " --stop-after-steps 2000", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto path = dir / "out" / "checkpoint.h5";
+  io::CheckpointData data = io::read_checkpoint(path);
+  ASSERT_TRUE(data.reals.count("list/near_fx"));
+  ASSERT_FALSE(data.reals.count("list/fx")) << "runs keep no per-pair forces";
+  data.reals["list/near_fx"].pop_back();
+  io::write_checkpoint_atomically(path, data);
+  r = shearcell(run + " --resume", dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("corrupted checkpoint"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "summary.json"));
+}
+
 /// Every dataset of a run file, by name, as doubles (frames and observables).
 std::map<std::string, std::vector<double>> run_contents(const std::filesystem::path& file) {
   std::map<std::string, std::vector<double>> out;

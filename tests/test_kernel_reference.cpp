@@ -3,9 +3,9 @@
 // packing with pairs straddling the Lees–Edwards boundary: frictional and frictionless agree to
 // round-off in double and within float tolerance in mixed precision, including the stress sums.
 // Also: a pair's force does not depend on where the list is split (the thread-count invariance
-// of the step rests on it), the per-grain sums the pair pass forms (and a checkpoint load
-// restores) are the plain force sums and do not depend on how threads share the work, and the
-// grain pass matches a scalar leapfrog.
+// of the step rests on it), the per-grain sums and far records the pair pass forms (also from
+// stored pair forces) are the plain force sums and do not depend on how threads share the work,
+// storing the pair forces does not change the step, and the grain pass matches a scalar leapfrog.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -281,13 +281,39 @@ GrainForce engine_grain_forces(const NeighborList& l, std::size_t n, bool fricti
                std::vector<double>(l.near_fy.begin(), l.near_fy.end()),
                friction ? std::vector<double>(l.near_ft.begin(), l.near_ft.end())
                         : std::vector<double>(n, 0.0)};
+  const std::size_t record = friction ? kFarRecord<true> : kFarRecord<false>;
   for (std::size_t k = 0; k < l.far_grain.size(); ++k) {
-    const std::int32_t a = l.far_grain[k], p = l.far_pair[k];
-    g.fx[a] += l.fx[p];
-    g.fy[a] += l.fy[p];
-    if (friction) g.ft[a] += l.ft[p];
+    const std::int32_t a = l.far_grain[k];
+    const double* f = l.far_force.data() + record * static_cast<std::size_t>(l.far_slot[k]);
+    g.fx[a] += f[0];
+    g.fy[a] += f[1];
+    if (friction) g.ft[a] += f[2];
   }
   return g;
+}
+
+/// Per pair: its far record (SegmentSums: all far pairs in pair order, segment s's from
+/// far_start[s]), or -1 for a pair within one segment; recomputed here from the list alone.
+std::vector<std::int64_t> far_records_by_pair(const NeighborList& l) {
+  std::vector<std::int64_t> record(l.pairs(), -1);
+  std::vector<std::int64_t> segment_count(l.far_start.size(), 0);
+  std::int64_t next = 0;
+  for (std::size_t p = 0; p < l.pairs(); ++p) {
+    const std::size_t si = l.pair_i[p] / kForceSegment, sj = l.pair_j[p] / kForceSegment;
+    if (si == sj) continue;
+    record[p] = next++;
+    ++segment_count[si + 1];
+  }
+  for (std::size_t s = 0; s + 1 < l.far_start.size(); ++s) {
+    segment_count[s + 1] += segment_count[s];
+    EXPECT_EQ(segment_count[s + 1], l.far_start[s + 1]) << "segment " << s;
+  }
+  for (std::size_t p = 0; p < l.pairs(); ++p) {
+    if (record[p] >= 0) {
+      EXPECT_EQ(l.far_pair[static_cast<std::size_t>(record[p])], static_cast<std::int32_t>(p));
+    }
+  }
+  return record;
 }
 
 /// The plain per-grain sums, one pair at a time in list order: force on each grain and the sum of
@@ -326,6 +352,29 @@ TEST(KernelReference, SegmentSumsMatchPlainForceSums) {
     }
     ASSERT_GT(crossing, 10u) << "the scene must have pairs between segments";
     EXPECT_EQ(l.far_grain.size(), crossing);
+    // Every far pair's record holds its force, and the index by j names each record once, in
+    // ascending pair order per grain.
+    ASSERT_TRUE(l.stores_pair_forces());
+    const std::vector<std::int64_t> record = far_records_by_pair(l);
+    const std::size_t width = friction ? kFarRecord<true> : kFarRecord<false>;
+    std::vector<std::pair<std::int32_t, std::int64_t>> by_j;
+    for (std::size_t p = 0; p < l.pairs(); ++p) {
+      if (record[p] < 0) continue;
+      const double* f = l.far_force.data() + width * static_cast<std::size_t>(record[p]);
+      ASSERT_EQ(f[0], l.fx[p]) << "pair " << p;
+      ASSERT_EQ(f[1], l.fy[p]) << "pair " << p;
+      if (friction) {
+        ASSERT_EQ(f[2], l.ft[p]) << "pair " << p;
+      }
+      by_j.emplace_back(l.pair_j[p], record[p]);
+    }
+    std::stable_sort(by_j.begin(), by_j.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    ASSERT_EQ(by_j.size(), l.far_slot.size());
+    for (std::size_t k = 0; k < by_j.size(); ++k) {
+      ASSERT_EQ(l.far_grain[k], by_j[k].first) << "far entry " << k;
+      ASSERT_EQ(l.far_slot[k], by_j[k].second) << "far entry " << k;
+    }
     const GrainForce got = engine_grain_forces(l, n, friction);
     double scale = 0, worst = 0;
     for (std::size_t g = 0; g < n; ++g) {
@@ -362,15 +411,19 @@ TEST(KernelReference, SegmentSumsDoNotDependOnTheSplit) {
       const PairForceOutput out = pair_force_output(l);
       const SegmentSums sums = segment_sums(l);
       const std::size_t n = g.size(), segments = force_segment_count(n);
+      const std::size_t ring_size = pair_ring_size(l.row_start.data(), n);
+      AlignedVector<double> ring_fx(2 * ring_size), ring_fy(2 * ring_size), ring_ft(2 * ring_size);
+      const PairForceRing ring{ring_fx.data(), ring_fy.data(), ring_ft.data(), ring_size};
+      std::fill(l.far_force.begin(), l.far_force.end(), -1.0);
       for (std::size_t s = segments; s-- > 0;) {
         if (friction)
           compute_segment_forces<FrictionalLaw, double, false>(
               sim.box, sim.parameters().law, sim.parameters().dt, in, out, l.row_start.data(), n, s,
-              s + 1, sums);
+              s + 1, sums, ring);
         else
           compute_segment_forces<FrictionlessLaw, double, false>(
               sim.box, sim.parameters().law, sim.parameters().dt, in, out, l.row_start.data(), n, s,
-              s + 1, sums);
+              s + 1, sums, ring);
       }
       for (std::size_t p = 0; p < l.pairs(); ++p) {
         ASSERT_EQ(l.fx[p], whole.fx[p]) << "pair " << p;
@@ -383,9 +436,22 @@ TEST(KernelReference, SegmentSumsDoNotDependOnTheSplit) {
           ASSERT_EQ(l.near_ft[k], whole.near_ft[k]) << "grain " << k;
         }
       }
+      const std::vector<std::int64_t> record = far_records_by_pair(whole);
+      const std::size_t width = friction ? kFarRecord<true> : kFarRecord<false>;
+      for (std::size_t p = 0; p < l.pairs(); ++p) {
+        if (record[p] < 0) continue;
+        for (std::size_t c = 0; c < width; ++c) {
+          const std::size_t at = width * static_cast<std::size_t>(record[p]) + c;
+          ASSERT_EQ(l.far_force[at], whole.far_force[at]) << "pair " << p << ", " << threads;
+        }
+      }
+      // Restored from the stored pair forces, as the pair pass forms them.
       NeighborList restored = whole;
       std::fill(restored.near_fx.begin(), restored.near_fx.end(), 0.0);
+      std::fill(restored.far_force.begin(), restored.far_force.end(), 0.0);
+      restored.far_slot.clear();
       restored.index_pairs(n);
+      restored.sum_stored_forces(n);
       for (std::size_t k = 0; k < n; ++k) {
         ASSERT_EQ(restored.near_fx[k], whole.near_fx[k]) << "grain " << k;
         ASSERT_EQ(restored.near_fy[k], whole.near_fy[k]) << "grain " << k;
@@ -393,9 +459,64 @@ TEST(KernelReference, SegmentSumsDoNotDependOnTheSplit) {
           ASSERT_EQ(restored.near_ft[k], whole.near_ft[k]) << "grain " << k;
         }
       }
-      ASSERT_EQ(restored.far_pair.size(), whole.far_pair.size());
-      for (std::size_t k = 0; k < whole.far_pair.size(); ++k)
-        ASSERT_EQ(restored.far_pair[k], whole.far_pair[k]);
+      ASSERT_EQ(restored.far_slot.size(), whole.far_slot.size());
+      for (std::size_t k = 0; k < whole.far_slot.size(); ++k)
+        ASSERT_EQ(restored.far_slot[k], whole.far_slot[k]);
+      for (std::size_t p = 0; p < l.pairs(); ++p) {
+        if (record[p] < 0) continue;
+        for (std::size_t c = 0; c < width; ++c) {
+          const std::size_t at = width * static_cast<std::size_t>(record[p]) + c;
+          ASSERT_EQ(restored.far_force[at], whole.far_force[at]) << "pair " << p;
+        }
+      }
+    }
+  }
+  omp_set_num_threads(1);
+}
+
+TEST(KernelReference, StoringPairForcesLeavesTheStepUnchanged) {
+  // The step keeps pair forces only in its rings; a list asked to store them gets the same
+  // forces, so every state after any number of steps (rebuilds, re-sorts and sampled steps
+  // among them) is the same to the bit.
+  for (bool friction : {true, false}) {
+    for (int threads : {1, 2}) {
+      omp_set_num_threads(threads);
+      Simulation stored = sheared_packing(friction);
+      Simulation kept = stored;
+      SimulationParameters p = kept.parameters();
+      p.store_pair_forces = false;
+      kept.set_parameters(p);
+      kept.list.build(kept.grains, kept.box, p.law, false);  // a list without pair forces
+      stored.list.build(stored.grains, stored.box, p.law, false);
+      stored.recompute_forces();
+      kept.recompute_forces();
+      ASSERT_TRUE(stored.list.stores_pair_forces());
+      ASSERT_FALSE(kept.list.stores_pair_forces());
+      ASSERT_TRUE(kept.list.fx.empty());
+      const std::int64_t builds = stored.list.builds;
+      for (int k = 0; k < 600; ++k) {
+        stored.advance();
+        kept.advance();
+      }
+      EXPECT_GT(stored.list.builds, builds) << "the steps should rebuild the list";
+      ASSERT_EQ(stored.list.builds, kept.list.builds);
+      for (std::size_t g = 0; g < stored.grains.size(); ++g) {
+        ASSERT_EQ(stored.grains.id[g], kept.grains.id[g]) << "slot " << g;
+        ASSERT_EQ(stored.grains.x[g], kept.grains.x[g]) << "slot " << g;
+        ASSERT_EQ(stored.grains.y[g], kept.grains.y[g]) << "slot " << g;
+        ASSERT_EQ(stored.grains.vx[g], kept.grains.vx[g]) << "slot " << g;
+        ASSERT_EQ(stored.grains.vy[g], kept.grains.vy[g]) << "slot " << g;
+        if (friction) {
+          ASSERT_EQ(stored.grains.omega[g], kept.grains.omega[g]) << "slot " << g;
+        }
+      }
+      ASSERT_EQ(stored.pending_pair_sums.virial_xy, kept.pending_pair_sums.virial_xy);
+      ASSERT_EQ(stored.list.far_force.size(), kept.list.far_force.size());
+      for (std::size_t k = 0; k < stored.list.far_slot.size(); ++k) {
+        const std::size_t width = friction ? kFarRecord<true> : kFarRecord<false>;
+        const std::size_t at = width * static_cast<std::size_t>(stored.list.far_slot[k]);
+        ASSERT_EQ(stored.list.far_force[at], kept.list.far_force[at]) << "far entry " << k;
+      }
     }
   }
   omp_set_num_threads(1);

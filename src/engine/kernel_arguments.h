@@ -18,22 +18,25 @@ inline PairForceInput pair_force_input(const Grains& g, const NeighborList& l) {
   return in;
 }
 
-/// The per-pair forces and springs the pair pass writes.
+/// The springs the pair pass updates, and the per-pair forces when the list stores them (null
+/// otherwise: the pass then keeps them only in its ring buffers).
 inline PairForceOutput pair_force_output(NeighborList& l) {
-  return {l.fx.data(), l.fy.data(), l.ft.data(), l.spring.data()};
+  const bool stored = l.stores_pair_forces();
+  return {stored ? l.fx.data() : nullptr, stored ? l.fy.data() : nullptr,
+          stored && !l.ft.empty() ? l.ft.data() : nullptr, l.spring.data()};
 }
 
-/// The per-grain segment sums the pair pass writes.
+/// The per-grain segment sums and far records the pair pass writes.
 inline SegmentSums segment_sums(NeighborList& l) {
-  return {l.near_fx.data(), l.near_fy.data(), l.near_ft.data()};
+  return {l.near_fx.data(),   l.near_fy.data(),   l.near_ft.data(),
+          l.far_force.data(), l.far_start.data(), l.far_pair.data()};
 }
 
 /// The grain pass's inputs: the segment sums, the far pairs and the grains' constants.
 inline GrainPassInput grain_pass_input(const Grains& g, const NeighborList& l) {
-  return {l.near_fx.data(),    l.near_fy.data(), l.near_ft.data(),   l.fx.data(),
-          l.fy.data(),         l.ft.data(),      l.far_grain.data(), l.far_pair.data(),
-          l.far_grain.size(),  g.radius.data(),  g.mass.data(),      g.inv_mass.data(),
-          g.inv_inertia.data()};
+  return {l.near_fx.data(),   l.near_fy.data(),  l.near_ft.data(),    l.far_force.data(),
+          l.far_grain.data(), l.far_slot.data(), l.far_grain.size(),  g.radius.data(),
+          g.mass.data(),      g.inv_mass.data(), g.inv_inertia.data()};
 }
 
 /// The grain state the grain pass advances, and the grain view it writes for the next pair pass

@@ -244,15 +244,11 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
   pair_i.resize(total);
   pair_j.resize(total);
   damping.resize(total);
-  fx.assign(total, 0.0);
-  fy.assign(total, 0.0);
-  if (friction_) {
+  if (friction_)
     spring.resize(total);
-    ft.assign(total, 0.0);
-  } else {
+  else
     spring.clear();
-    ft.clear();
-  }
+  size_pair_forces();
   const int parts = search_parts_;
 #pragma omp parallel for schedule(static)
   for (int t = 0; t < parts; ++t) {
@@ -267,7 +263,7 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
   }
   carry_history(grains, law, by_slot);
   index_far(n);
-  clear_near_sums(n);  // the forces are zero until the next pair pass, and so are their sums
+  clear_force_sums(n);  // the forces are zero until the next pair pass, and so are their sums
   built_ids_.assign(grains.id.begin(), grains.id.end());
 
   strain_since_build = 0;
@@ -278,26 +274,47 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
 }
 
 void NeighborList::index_far(std::size_t n) {
+  // The far records in pair order (so by segment), and where each segment's begin.
+  const std::size_t segments = force_segment_count(n);
+  far_start.assign(segments + 1, 0);
+  far_pair.clear();
+  for (std::size_t p = 0; p < pairs(); ++p) {
+    if (!crosses_segments(pair_i[p], pair_j[p])) continue;
+    ++far_start[pair_i[p] / kForceSegment + 1];
+    far_pair.push_back(static_cast<std::int32_t>(p));
+  }
+  for (std::size_t s = 0; s < segments; ++s) far_start[s + 1] += far_start[s];
   // A counting sort of the far pairs by j; each j's pairs stay in list order.
   row_count_.assign(n + 1, 0);
-  for (std::size_t p = 0; p < pairs(); ++p)
-    if (crosses_segments(pair_i[p], pair_j[p])) ++row_count_[pair_j[p] + 1];
+  for (const std::int32_t p : far_pair) ++row_count_[pair_j[p] + 1];
   for (std::size_t g = 0; g < n; ++g) row_count_[g + 1] += row_count_[g];
-  far_grain.resize(row_count_[n]);
-  far_pair.resize(row_count_[n]);
-  for (std::size_t p = 0; p < pairs(); ++p) {
-    const std::int32_t j = pair_j[p];
-    if (!crosses_segments(pair_i[p], j)) continue;
+  far_grain.resize(far_pair.size());
+  far_slot.resize(far_pair.size());
+  for (std::size_t r = 0; r < far_pair.size(); ++r) {
+    const std::int32_t j = pair_j[far_pair[r]];
     const std::int64_t k = row_count_[j]++;
     far_grain[k] = j;
-    far_pair[k] = static_cast<std::int32_t>(p);
+    far_slot[k] = static_cast<std::int32_t>(r);
   }
 }
 
-void NeighborList::clear_near_sums(std::size_t n) {
+void NeighborList::clear_force_sums(std::size_t n) {
   near_fx.assign(n, 0.0);
   near_fy.assign(n, 0.0);
   near_ft.assign(friction_ ? n : 0, 0.0);
+  far_force.assign(far_pair.size() * (friction_ ? kFarRecord<true> : kFarRecord<false>), 0.0);
+}
+
+bool NeighborList::force_sums_fit(std::size_t n) const {
+  return near_fx.size() == n && near_fy.size() == n && near_ft.size() == (friction_ ? n : 0) &&
+         far_force.size() == far_pair.size() * (friction_ ? kFarRecord<true> : kFarRecord<false>);
+}
+
+void NeighborList::size_pair_forces() {
+  const std::size_t total = store_pair_forces_ ? pairs() : 0;
+  fx.assign(total, 0.0);
+  fy.assign(total, 0.0);
+  ft.assign(friction_ ? total : 0, 0.0);
 }
 
 void NeighborList::index_pairs(std::size_t n) {
@@ -305,20 +322,25 @@ void NeighborList::index_pairs(std::size_t n) {
   for (std::size_t p = 0; p < pairs(); ++p) ++row_start[pair_i[p] + 1];
   for (std::size_t g = 0; g < n; ++g) row_start[g + 1] += row_start[g];
   index_far(n);
-  // The near sums of the forces as stored, by the pair pass's own function: the same bits.
-  clear_near_sums(n);
-  const SegmentSums sums{near_fx.data(), near_fy.data(), near_ft.data()};
-  for (std::size_t first = 0; first < n; first += kForceSegment) {
-    const std::size_t last = std::min(n, first + kForceSegment);
-    if (friction_ && ft.size() == pairs())
-      sum_segment<true>(row_start.data(), pair_j.data(), fx.data(), fy.data(), ft.data(), first,
-                        last, sums);
-    else
-      sum_segment<false>(row_start.data(), pair_j.data(), fx.data(), fy.data(), nullptr, first,
-                         last, sums);
-  }
+  if (!store_pair_forces_ || fx.size() != pairs()) size_pair_forces();
   // The pairs came from elsewhere: the next build carries their history by id.
   built_ids_.clear();
+}
+
+void NeighborList::sum_stored_forces(std::size_t n) {
+  clear_force_sums(n);
+  if (!stores_pair_forces()) return;
+  // By the pair pass's own function: the same bits.
+  const SegmentSums sums{near_fx.data(),   near_fy.data(),   near_ft.data(),
+                         far_force.data(), far_start.data(), far_pair.data()};
+  const PairForceSource source{fx.data(), fy.data(), friction_ ? ft.data() : nullptr};
+  for (std::size_t first = 0; first < n; first += kForceSegment) {
+    const std::size_t last = std::min(n, first + kForceSegment);
+    if (friction_)
+      sum_segment<true>(row_start.data(), pair_j.data(), source, first, last, sums);
+    else
+      sum_segment<false>(row_start.data(), pair_j.data(), source, first, last, sums);
+  }
 }
 
 }  // namespace shearcell

@@ -1,9 +1,11 @@
 #pragma once
 // Half Verlet list with a skin, built from a cell grid, stored flat: pair p joins grains
 // pair_i[p] < pair_j[p] (slots), rows of equal i are contiguous, and each pair's contact history
-// (the tangential spring) and force live beside it so they stream with it. Beside the grains: each
+// (the tangential spring) lives beside it so that it streams with it. Beside the grains: each
 // grain's sum of the terms of the pairs within its force segment (pair_forces.h, kForceSegment),
-// written by the pair pass, and `far_*`, the pairs whose j lies in another segment than i, by j.
+// written by the pair pass; the forces of the pairs whose j lies in another segment than i, one
+// record each (`far_force`), and their index by j (`far_grain`, `far_slot`). Per-pair forces are
+// kept only on request (`store_pair_forces`): the step itself sums them while they are in cache.
 //
 // The rebuild test is measured relative to the affine shear flow (see `needs_rebuild`), so the
 // rebuild interval does not shrink as the cell grows.
@@ -20,11 +22,14 @@ namespace shearcell {
 
 class NeighborList {
  public:
-  void configure(double skin, double max_diameter, bool friction) {
+  void configure(double skin, double max_diameter, bool friction, bool store_pair_forces) {
     skin_ = skin;
     max_diameter_ = max_diameter;
     friction_ = friction;
+    store_pair_forces_ = store_pair_forces;
   }
+  /// Whether fx, fy and ft hold every pair's force from the last pair pass.
+  bool stores_pair_forces() const { return store_pair_forces_ && fx.size() == pairs(); }
   double skin() const { return skin_; }
   double list_radius() const { return max_diameter_ + skin_; }
 
@@ -54,18 +59,30 @@ class NeighborList {
   AlignedVector<std::int32_t> pair_i, pair_j;
   AlignedVector<double> damping;  ///< eta_n per pair
   AlignedVector<double> spring;   ///< tangential spring xi (frictional only)
-  AlignedVector<double> fx, fy;   ///< force on j from i
-  AlignedVector<double> ft;       ///< tangential force on j along t (frictional only)
+  /// Per pair, only when stored (stores_pair_forces): force on j from i, and the tangential
+  /// force on j along t (frictional only). Otherwise empty.
+  AlignedVector<double> fx, fy, ft;
   AlignedVector<std::int64_t> row_start;
   /// Per grain: the sum of its terms of the pairs within its force segment (force on it, and the
   /// sum of F_t; frictional only), as the last pair pass left them.
   AlignedVector<double> near_fx, near_fy, near_ft;
-  /// The pairs whose j lies in a later force segment than i: (j, pair), sorted by j, then pair.
-  AlignedVector<std::int32_t> far_grain, far_pair;
+  /// The forces of the pairs whose j lies in a later force segment than i ("far" pairs), as the
+  /// last pair pass left them: records of kFarRecord doubles in pair order, record r for pair
+  /// far_pair[r], segment s's records from far_start[s] (SegmentSums).
+  AlignedVector<double> far_force;
+  AlignedVector<std::int64_t> far_start;
+  AlignedVector<std::int32_t> far_pair;
+  /// The far pairs by j: (j, record), sorted by j, then pair.
+  AlignedVector<std::int32_t> far_grain, far_slot;
 
-  /// Rebuilds the derived indices (rows, far pairs) from pair_i/pair_j and the near sums from the
-  /// pair forces, bit for bit as the pair pass forms them, e.g. after a checkpoint load.
+  /// Rebuilds the derived indices (rows, far pairs) from pair_i/pair_j, e.g. after a checkpoint
+  /// load; the near sums and far records are left as they are, to be loaded or recomputed.
   void index_pairs(std::size_t grain_count);
+  /// The near sums and far records from the stored per-pair forces (stores_pair_forces), bit for
+  /// bit as the pair pass forms them.
+  void sum_stored_forces(std::size_t grain_count);
+  /// The sizes the near sums and far records must have for this list (a check of loaded ones).
+  bool force_sums_fit(std::size_t grain_count) const;
 
   /// The grains as the pair pass reads them (pair_forces.h, GrainView): engine scratch, written
   /// by the grain pass and refreshed before any other pair pass.
@@ -82,10 +99,12 @@ class NeighborList {
   void carry_history(const Grains& grains, const ContactParameters& law, bool by_slot);
   void collect_history(const Grains& grains);
   void index_far(std::size_t grain_count);
-  void clear_near_sums(std::size_t grain_count);
+  void clear_force_sums(std::size_t grain_count);
+  void size_pair_forces();
 
   double skin_ = 0.3, max_diameter_ = 1.2;
   bool friction_ = true;
+  bool store_pair_forces_ = true;
   CellGrid grid_;
   // Grains binned row-major by cell (so a stencil row's cells are one contiguous run), with
   // copies of their positions and radii in that order for the candidate search.

@@ -17,26 +17,44 @@
 
 #include "kernels/integrate.h"
 #include "kernels/pair_forces.h"
+#include "src/core/aligned_vector.h"
 #include "src/engine/work_shares.h"
 
 namespace shearcell {
 
-/// What the passes keep between calls: the shares and the per-unit reductions (allocated once).
+/// What the passes keep between calls: the shares, the per-unit reductions and each thread's
+/// pair-force ring (allocated once, grown when a list needs more).
 struct PassScratch {
   WorkShares shares;
   std::vector<PairSums> segment_sums;
   std::vector<GrainSums> unit_sums;
+  /// Per thread: the three arrays of its PairForceRing, 2 x ring_size doubles each.
+  std::vector<AlignedVector<double>> rings;
+  std::size_t ring_size = 0;
+
+  /// Thread t's ring; ensure_rings(threads, size) must have been called.
+  PairForceRing ring(int t) {
+    double* base = rings[static_cast<std::size_t>(t)].data();
+    return {base, base + 2 * ring_size, base + 4 * ring_size, ring_size};
+  }
+  void ensure_rings(int threads, std::size_t size) {
+    if (size > ring_size) {
+      ring_size = size;
+      rings.clear();
+    }
+    while (rings.size() < static_cast<std::size_t>(threads)) rings.emplace_back(6 * ring_size, 0.0);
+  }
 };
 
-/// Runs work(first, last) over every run of units the shares hand out, on `threads` threads (the
-/// shares reset for that many).
+/// Runs work(t, first, last) over every run of units the shares hand out, on `threads` threads
+/// (the shares reset for that many); t is the thread running the run.
 template <class Work>
 void run_shares(WorkShares& shares, int threads, const Work& work) {
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
     const int t = omp_get_thread_num();
     std::size_t first = 0, last = 0;
-    while (shares.next(t, first, last)) work(first, last);
+    while (shares.next(t, first, last)) work(t, first, last);
   }
 }
 
@@ -59,16 +77,18 @@ PairSums run_pair_pass_units(const LeesEdwardsBox& box, const ContactParameters&
   });
   if constexpr (kSample) scratch.segment_sums.assign(segments, PairSums{});
   PairSums* per_segment = scratch.segment_sums.data();
-  run_shares(scratch.shares, threads, [&](std::size_t first, std::size_t last) {
+  scratch.ensure_rings(threads, pair_ring_size(row_start, grain_count));
+  run_shares(scratch.shares, threads, [&](int t, std::size_t first, std::size_t last) {
+    const PairForceRing ring = scratch.ring(t);
     if constexpr (kSample) {
       // One call per segment, so each segment's contact sums are its own.
       for (std::size_t s = first; s < last; ++s)
         per_segment[s] = compute_segment_forces<Law, Real, true>(box, law, dt, in, out, row_start,
-                                                                 grain_count, s, s + 1, sums);
+                                                                 grain_count, s, s + 1, sums, ring);
     } else {
       // Pair blocks run on across the run's segments.
       compute_segment_forces<Law, Real, false>(box, law, dt, in, out, row_start, grain_count, first,
-                                               last, sums);
+                                               last, sums, ring);
     }
   });
   PairSums total;
@@ -89,7 +109,7 @@ GrainSums run_grain_pass_units(const GrainPassControl& c, const GrainPassInput& 
   });
   scratch.unit_sums.assign(units, GrainSums{});
   GrainSums* per_unit = scratch.unit_sums.data();
-  run_shares(scratch.shares, threads, [&](std::size_t first, std::size_t last) {
+  run_shares(scratch.shares, threads, [&](int, std::size_t first, std::size_t last) {
     // Sampled steps sum the kinetic terms per unit (a fixed order); otherwise only the maximum
     // displacement and the crossing count are used, whose totals do not depend on the grouping.
     const std::size_t step = kSample ? 1 : last - first;

@@ -192,9 +192,11 @@ void RunDriver::visit(A& a) {
   a.integers("list/pair_j", l.pair_j);
   a.reals("list/damping", l.damping);
   a.reals("list/spring", l.spring);
-  a.reals("list/fx", l.fx);
-  a.reals("list/fy", l.fy);
-  a.reals("list/ft", l.ft);
+  // The forces the next grain pass adds up (the per-pair forces are not kept: NeighborList).
+  a.reals("list/near_fx", l.near_fx);
+  a.reals("list/near_fy", l.near_fy);
+  a.reals("list/near_ft", l.near_ft);
+  a.reals("list/far_force", l.far_force);
   a.real("list/strain_since_build", l.strain_since_build);
   a.real("list/servo_log_since_build", l.servo_log_since_build);
   a.integer("list/builds", l.builds);
@@ -544,6 +546,9 @@ void RunDriver::load_checkpoint() {
                      " grains, the config " + std::to_string(scene_.grain_count));
   sim_.set_parameters(scene_.simulation);  // again: the grain area comes from the loaded radii
   sim_.list.index_pairs(sim_.grains.size());
+  if (!sim_.list.force_sums_fit(sim_.grains.size()))
+    throw InputError(path.string() +
+                     ": corrupted checkpoint (its force sums do not match its neighbour list)");
   std::map<std::string, std::int64_t> rows;
   for (const auto& [name, value] : data.integers)
     if (name.rfind("writer_rows/", 0) == 0) rows[name.substr(12)] = value.at(0);

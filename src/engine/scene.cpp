@@ -82,6 +82,8 @@ Scene resolve_scene(const SceneConfig& config) {
   // benchmark, a rheology run) does not pay for it.
   sp.track_displacement_y = config.analysis.msd ||
                             (config.output.frame_interval && *config.output.frame_interval > 0);
+  // Nothing the run driver writes or measures reads a single pair's force.
+  sp.store_pair_forces = false;
   // Ten stress samples per contact duration feed the servo filter.
   sp.sample_interval = std::max<std::int64_t>(1, std::llround(0.1 / config.run.timestep));
   // The packing resists a strain with a stress of order k_n / 2: scaling the gain by 1000 / k_n keeps

@@ -64,7 +64,7 @@ PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& pa
 
 void Simulation::set_parameters(const SimulationParameters& p) {
   params_ = p;
-  list.configure(p.skin, max_diameter(), p.friction);
+  list.configure(p.skin, max_diameter(), p.friction, p.store_pair_forces);
   // Summed in ascending order, so the value does not depend on the slots' current permutation
   // (a resumed run must reproduce it bit for bit).
   std::vector<double> radii(grains.radius.begin(), grains.radius.end());
@@ -245,11 +245,13 @@ void Simulation::gather_forces(AlignedVector<double>& fx, AlignedVector<double>&
     fy[g] = list.near_fy[g];
     if (params_.friction) torque[g] = list.near_ft[g];
   }
+  const std::size_t record = params_.friction ? kFarRecord<true> : kFarRecord<false>;
   for (std::size_t k = 0; k < list.far_grain.size(); ++k) {
-    const std::int32_t g = list.far_grain[k], p = list.far_pair[k];
-    fx[g] += list.fx[p];
-    fy[g] += list.fy[p];
-    if (params_.friction) torque[g] += list.ft[p];
+    const std::int32_t g = list.far_grain[k];
+    const double* f = list.far_force.data() + record * static_cast<std::size_t>(list.far_slot[k]);
+    fx[g] += f[0];
+    fy[g] += f[1];
+    if (params_.friction) torque[g] += f[2];
   }
   for (std::size_t g = 0; g < n; ++g) torque[g] *= -grains.radius[g];
 }

@@ -56,6 +56,9 @@ struct SimulationParameters {
   /// Accumulate grains.displacement_y (the MSD and saved frames read it); off, the grain pass
   /// skips the array and it stays as it was.
   bool track_displacement_y = true;
+  /// Keep every pair's force from the last pair pass in the list (NeighborList::fx, fy, ft), for
+  /// tests and diagnostics; off, the pair pass keeps them only in cache until they are summed.
+  bool store_pair_forces = true;
 };
 
 class Simulation {
