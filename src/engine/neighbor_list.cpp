@@ -274,7 +274,7 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
 }
 
 void NeighborList::index_far(std::size_t n) {
-  // The far records in pair order (so by segment), and where each segment's begin.
+  // The far records in pair order (so by segment), and where each segment's records begin.
   const std::size_t segments = force_segment_count(n);
   far_start.assign(segments + 1, 0);
   far_pair.clear();
