@@ -20,6 +20,7 @@
 #include "kernels/integrate.h"
 #include "kernels/pair_forces.h"
 #include "src/engine/kernel_arguments.h"
+#include "src/engine/parallel_passes.h"
 
 namespace shearcell {
 namespace {
@@ -281,7 +282,7 @@ GrainForce engine_grain_forces(const NeighborList& l, std::size_t n, bool fricti
                std::vector<double>(l.near_fy.begin(), l.near_fy.end()),
                friction ? std::vector<double>(l.near_ft.begin(), l.near_ft.end())
                         : std::vector<double>(n, 0.0)};
-  const std::size_t record = friction ? kFarRecord<true> : kFarRecord<false>;
+  const std::size_t record = l.far_record_size();
   for (std::size_t k = 0; k < l.far_grain.size(); ++k) {
     const std::int32_t a = l.far_grain[k];
     const double* f = l.far_force.data() + record * static_cast<std::size_t>(l.far_slot[k]);
@@ -356,7 +357,7 @@ TEST(KernelReference, SegmentSumsMatchPlainForceSums) {
     // ascending pair order per grain.
     ASSERT_TRUE(l.stores_pair_forces());
     const std::vector<std::int64_t> record = far_records_by_pair(l);
-    const std::size_t width = friction ? kFarRecord<true> : kFarRecord<false>;
+    const std::size_t width = l.far_record_size();
     std::vector<std::pair<std::int32_t, std::int64_t>> by_j;
     for (std::size_t p = 0; p < l.pairs(); ++p) {
       if (record[p] < 0) continue;
@@ -411,9 +412,9 @@ TEST(KernelReference, SegmentSumsDoNotDependOnTheSplit) {
       const PairForceOutput out = pair_force_output(l);
       const SegmentSums sums = segment_sums(l);
       const std::size_t n = g.size(), segments = force_segment_count(n);
-      const std::size_t ring_size = pair_ring_size(l.row_start.data(), n);
-      AlignedVector<double> ring_fx(2 * ring_size), ring_fy(2 * ring_size), ring_ft(2 * ring_size);
-      const PairForceRing ring{ring_fx.data(), ring_fy.data(), ring_ft.data(), ring_size};
+      PassScratch scratch;
+      scratch.ensure_rings(1, pair_ring_size(l.row_start.data(), n));
+      const PairForceRing ring = scratch.ring(0);
       std::fill(l.far_force.begin(), l.far_force.end(), -1.0);
       for (std::size_t s = segments; s-- > 0;) {
         if (friction)
@@ -437,7 +438,7 @@ TEST(KernelReference, SegmentSumsDoNotDependOnTheSplit) {
         }
       }
       const std::vector<std::int64_t> record = far_records_by_pair(whole);
-      const std::size_t width = friction ? kFarRecord<true> : kFarRecord<false>;
+      const std::size_t width = whole.far_record_size();
       for (std::size_t p = 0; p < l.pairs(); ++p) {
         if (record[p] < 0) continue;
         for (std::size_t c = 0; c < width; ++c) {
@@ -513,7 +514,7 @@ TEST(KernelReference, StoringPairForcesLeavesTheStepUnchanged) {
       ASSERT_EQ(stored.pending_pair_sums.virial_xy, kept.pending_pair_sums.virial_xy);
       ASSERT_EQ(stored.list.far_force.size(), kept.list.far_force.size());
       for (std::size_t k = 0; k < stored.list.far_slot.size(); ++k) {
-        const std::size_t width = friction ? kFarRecord<true> : kFarRecord<false>;
+        const std::size_t width = stored.list.far_record_size();
         const std::size_t at = width * static_cast<std::size_t>(stored.list.far_slot[k]);
         ASSERT_EQ(stored.list.far_force[at], kept.list.far_force[at]) << "far entry " << k;
       }

@@ -302,12 +302,12 @@ void NeighborList::clear_force_sums(std::size_t n) {
   near_fx.assign(n, 0.0);
   near_fy.assign(n, 0.0);
   near_ft.assign(friction_ ? n : 0, 0.0);
-  far_force.assign(far_pair.size() * (friction_ ? kFarRecord<true> : kFarRecord<false>), 0.0);
+  far_force.assign(far_pair.size() * far_record_size(), 0.0);
 }
 
 bool NeighborList::force_sums_fit(std::size_t n) const {
   return near_fx.size() == n && near_fy.size() == n && near_ft.size() == (friction_ ? n : 0) &&
-         far_force.size() == far_pair.size() * (friction_ ? kFarRecord<true> : kFarRecord<false>);
+         far_force.size() == far_pair.size() * far_record_size();
 }
 
 void NeighborList::size_pair_forces() {

@@ -15,6 +15,7 @@
 #include "kernels/cell_grid.h"
 #include "kernels/contact_law.h"
 #include "kernels/lees_edwards.h"
+#include "kernels/pair_forces.h"
 #include "src/core/aligned_vector.h"
 #include "src/core/grains.h"
 
@@ -30,6 +31,8 @@ class NeighborList {
   }
   /// Whether fx, fy and ft hold every pair's force from the last pair pass.
   bool stores_pair_forces() const { return store_pair_forces_ && fx.size() == pairs(); }
+  /// Doubles per far-force record for this list's law (kFarRecord).
+  std::size_t far_record_size() const { return friction_ ? kFarRecord<true> : kFarRecord<false>; }
   double skin() const { return skin_; }
   double list_radius() const { return max_diameter_ + skin_; }
 

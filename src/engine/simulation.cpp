@@ -245,7 +245,7 @@ void Simulation::gather_forces(AlignedVector<double>& fx, AlignedVector<double>&
     fy[g] = list.near_fy[g];
     if (params_.friction) torque[g] = list.near_ft[g];
   }
-  const std::size_t record = params_.friction ? kFarRecord<true> : kFarRecord<false>;
+  const std::size_t record = list.far_record_size();
   for (std::size_t k = 0; k < list.far_grain.size(); ++k) {
     const std::int32_t g = list.far_grain[k];
     const double* f = list.far_force.data() + record * static_cast<std::size_t>(list.far_slot[k]);
