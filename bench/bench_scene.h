@@ -85,6 +85,8 @@ inline const Simulation& packing(std::int64_t n, bool friction, Precision precis
     if (b == cache.end()) b = cache.emplace(base, build_packing(n, friction, 1)).first;
     if (precision == Precision::Double) return b->second;
     Simulation mixed = b->second;
+    // The packing's last step left its velocity estimates in the grain view.
+    mixed.sync_velocity_estimates();
     mixed.set_parameters(reference_parameters(friction, precision));
     mixed.recompute_forces();
     it = cache.emplace(key, std::move(mixed)).first;

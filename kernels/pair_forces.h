@@ -467,18 +467,20 @@ inline std::size_t force_segment_count(std::size_t grain_count) {
 template <bool kFriction>
 inline constexpr std::size_t kFarRecord = kFriction ? 4 : 2;
 
-/// What the segment sums write. Per grain, the sums of its terms of the pairs within its segment:
-/// force (x, y) and the tangential force sum (frictional only; torque = -R sum F_t). And the force
-/// of every pair leaving the segment (a "far" pair), as one record each in pair order: records
-/// [far_start[s], far_start[s + 1]) hold segment s's far pairs, record r the force of pair
-/// far_pair[r].
+/// What the segment sums write, and where each term goes. Per grain, the sums of its terms of the
+/// pairs within its segment: force (x, y) and the tangential force sum (frictional only; torque =
+/// -R sum F_t). And the force of every pair leaving the segment (a "far" pair), as one record
+/// each in pair order: records [far_start[s], far_start[s + 1]) hold segment s's far pairs.
+/// `pair_slot[p]` is where pair p's j term goes among its segment's term records (sum_segment):
+/// j's place in the segment, or kForceSegment + r for the segment's r-th far pair. The list fixes
+/// it (NeighborList::index_far), so the sums compute no index and test no condition.
 struct SegmentSums {
   double* __restrict fx;
   double* __restrict fy;
   double* __restrict ft;  ///< frictional only
   double* __restrict far_force;
   const std::int64_t* __restrict far_start;
-  const std::int32_t* __restrict far_pair;
+  const std::int32_t* __restrict pair_slot;
 };
 
 /// Where sum_segment reads pair p's force: at p - base of the three arrays. A segment's place in a
@@ -493,12 +495,14 @@ struct PairForceSource {
 /// A thread's window of pair forces: three arrays of 2 x `size` doubles (`size` a multiple of the
 /// pair block, from pair_ring_size), 64-byte aligned. Blocks of the pair loop write their forces
 /// at their place modulo `size`, and each force segment is summed from here as soon as its last
-/// pair is done, while the forces are still in L1: the step never writes them to memory.
+/// pair is done, while the forces are still in L1: the step never writes them to memory. Beside
+/// it, the thread's term records for sum_segment (segment_term_records of them).
 struct PairForceRing {
   double* __restrict fx;
   double* __restrict fy;
   double* __restrict ft;  ///< frictional only (may be null otherwise)
   std::size_t size = 0;
+  double* __restrict terms;
 };
 
 /// The ring size compute_segment_forces needs for this list: the pairs of the largest segment plus
@@ -518,70 +522,59 @@ inline std::size_t pair_ring_size(const std::int64_t* row_start, std::size_t gra
   return (static_cast<std::size_t>(largest) + 2 * kBlock - 1) / kBlock * kBlock;
 }
 
-namespace detail {
-/// Scratch slots after a segment's grains, for the j terms of pairs leaving the segment.
-inline constexpr std::size_t kSegmentScratch = 8;
-}  // namespace detail
-
-/// Where pair q's j term goes in a segment's sums: j's place in the segment [base, base + count),
-/// or for a j beyond it (j > i >= base, so the offset is never negative), one of the scratch
-/// slots after it, rotating so that consecutive scratch updates do not wait on each other.
-inline std::size_t segment_slot(std::int32_t j, std::int64_t base, std::size_t count,
-                                std::int64_t q) {
-  const auto offset = static_cast<std::size_t>(j - base);
-  // A select by mask, not `?:`: GCC turns that into a branch, mispredicted for far pairs.
-  const std::size_t near = std::size_t{0} - static_cast<std::size_t>(offset < count);
-  const std::size_t scratch = count + (static_cast<std::size_t>(q) & (detail::kSegmentScratch - 1));
-  return (offset & near) | (scratch & ~near);
+/// The term records sum_segment needs for this list (its `terms`, of kFarRecord doubles each): a
+/// segment's grains and the most far pairs of any of its `segments` segments.
+inline std::size_t segment_term_records(const std::int64_t* far_start, std::size_t segments) {
+  std::int64_t most = 0;
+  for (std::size_t s = 0; s < segments; ++s) most = std::max(most, far_start[s + 1] - far_start[s]);
+  return kForceSegment + static_cast<std::size_t>(most);
 }
 
 /// The near sums of the grains [first, last) of one segment (last - first <= kForceSegment), from
 /// the pair forces of their rows: per grain, the sum of its terms as j (pairs in earlier rows of
-/// the segment, ascending), plus the sum of its own row (ascending, from zero). A pair whose j lies
-/// beyond the segment adds its j term to a scratch slot instead; the forces of those pairs are
-/// then copied to the segment's far records, for the grain pass. The same function restores the
-/// sums and records from stored pair forces (NeighborList::sum_stored_forces), which so come back
-/// bit for bit.
+/// the segment, ascending), plus the sum of its own row (ascending, from zero). A far pair's j
+/// term goes to a record of its own, which becomes its far record, for the grain pass. `terms`
+/// holds segment_term_records records, 64-byte aligned. The same function restores the sums and
+/// records from stored pair forces (NeighborList::sum_stored_forces), which so come back bit for
+/// bit.
 ///
 /// With SIMD, a grain's (x, y[, t]) is one vector record: each update is one read-modify-write
 /// instead of two or three, and each lane adds in the order of the scalar loop, so all three
-/// forms give the same bits. (Writing the far records in the same loop, one more store per pair,
-/// made it 11-15 % slower: the loop is bound by its instructions, not by memory. So did sending a
-/// far pair's term straight to its record instead of to a scratch slot, by a second select.)
+/// forms give the same bits. A grain's j terms all come from earlier rows (j > i), so its sum is
+/// complete when its own row is done. The far records start from -0, the identity of addition,
+/// so each holds its pair's force to the bit (a force of -0 too). (Writing the far records as a
+/// second store per pair, or choosing between a scratch slot and the record by a select, made the
+/// loop 11-20 % slower: it is bound by its instructions, not by memory.) Not inlined: inlined into
+/// the pair pass's work loop, its inner loop lost registers to the code around it (the term base
+/// and output pointers reloaded from the stack per pair) and the one-thread step got 10-20 %
+/// slower, where in isolation it is 18 % faster than the form it replaces.
 template <bool kFriction>
-inline void sum_segment(const std::int64_t* __restrict row_start,
-                        const std::int32_t* __restrict pair_j, const PairForceSource& in,
-                        std::size_t first, std::size_t last, const SegmentSums& out) {
-  constexpr std::size_t kScratch = detail::kSegmentScratch;
+[[gnu::noinline]] void sum_segment(const std::int64_t* __restrict row_start,
+                                   const PairForceSource& in, std::size_t first, std::size_t last,
+                                   const SegmentSums& out, double* __restrict terms) {
   constexpr std::size_t kRecord = kFarRecord<kFriction>;
   const std::size_t count = last - first;
-  const auto base = static_cast<std::int64_t>(first);
+  const std::size_t s = first / kForceSegment;
+  const std::int64_t far_first = out.far_start[s];
+  const auto far_count = static_cast<std::size_t>(out.far_start[s + 1] - far_first);
   // Pair p's force is at p - in.base; the loops count q = p - in.base.
   const double* __restrict fx = in.fx;
   const double* __restrict fy = in.fy;
   const double* __restrict ft = in.ft;
   const std::int64_t shift = in.base;
-  const std::int32_t* __restrict js = pair_j + shift;
-  // The far records: pair far_pair[r] for r in [far_start[s], far_start[s + 1]), in pair order.
-  {
-    const std::size_t s = first / kForceSegment;
-    double* __restrict far = out.far_force;
-    for (std::int64_t r = out.far_start[s]; r < out.far_start[s + 1]; ++r) {
-      const std::int64_t q = out.far_pair[r] - shift;
-      double* record = far + kRecord * static_cast<std::size_t>(r);
-      record[0] = fx[q];
-      record[1] = fy[q];
-      if constexpr (kFriction) {
-        record[2] = ft[q];
-        record[3] = 0.0;
-      }
+  const std::int32_t* __restrict slots = out.pair_slot + shift;
+  double* __restrict far_terms = terms + kRecord * kForceSegment;
+  std::fill(terms, terms + kRecord * count, 0.0);
+  for (std::size_t r = 0; r < far_count; ++r) {
+    far_terms[kRecord * r] = far_terms[kRecord * r + 1] = -0.0;
+    if constexpr (kFriction) {
+      far_terms[kRecord * r + 2] = -0.0;
+      far_terms[kRecord * r + 3] = 0.0;  // unused lane: the term adds 0 to it
     }
   }
 #if defined(__AVX__)
   if constexpr (kFriction) {
-    alignas(64) double col[(kForceSegment + kScratch) * 4], row[kForceSegment * 4];
     const __m256d zero = _mm256_setzero_pd();
-    for (std::size_t k = 0; k < count + kScratch; ++k) _mm256_store_pd(col + 4 * k, zero);
     const __m256d row_sign = _mm256_set_pd(0.0, 0.0, -0.0, -0.0);  // row terms: -F_x, -F_y, +F_t
     for (std::size_t k = 0; k < count; ++k) {
       __m256d sum = zero;
@@ -589,26 +582,22 @@ inline void sum_segment(const std::int64_t* __restrict row_start,
       for (std::int64_t q = row_start[first + k] - shift; q < row_end; ++q) {
         const __m256d f = _mm256_set_pd(0.0, ft[q], fy[q], fx[q]);  // lanes x, y, t, unused
         sum = _mm256_add_pd(sum, _mm256_xor_pd(f, row_sign));
-        double* c = col + 4 * segment_slot(js[q], base, count, q);
+        double* c = terms + 4 * static_cast<std::size_t>(slots[q]);
         _mm256_store_pd(c, _mm256_add_pd(_mm256_load_pd(c), f));
       }
-      _mm256_store_pd(row + 4 * k, sum);
-    }
-    for (std::size_t k = 0; k < count; ++k) {
       alignas(32) double v[4];
-      _mm256_store_pd(v, _mm256_add_pd(_mm256_load_pd(col + 4 * k), _mm256_load_pd(row + 4 * k)));
+      _mm256_store_pd(v, _mm256_add_pd(_mm256_load_pd(terms + 4 * k), sum));
       out.fx[first + k] = v[0];
       out.fy[first + k] = v[1];
       out.ft[first + k] = v[2];
     }
+    std::copy(far_terms, far_terms + kRecord * far_count, out.far_force + kRecord * far_first);
     return;
   }
 #endif
 #if defined(__SSE2__)
   if constexpr (!kFriction) {
-    alignas(64) double col[(kForceSegment + kScratch) * 2], row[kForceSegment * 2];
     const __m128d zero = _mm_setzero_pd();
-    for (std::size_t k = 0; k < count + kScratch; ++k) _mm_store_pd(col + 2 * k, zero);
     const __m128d row_sign = _mm_set1_pd(-0.0);  // row terms are -F
     for (std::size_t k = 0; k < count; ++k) {
       __m128d sum = zero;
@@ -616,23 +605,17 @@ inline void sum_segment(const std::int64_t* __restrict row_start,
       for (std::int64_t q = row_start[first + k] - shift; q < row_end; ++q) {
         const __m128d f = _mm_set_pd(fy[q], fx[q]);  // lanes x, y
         sum = _mm_add_pd(sum, _mm_xor_pd(f, row_sign));
-        double* c = col + 2 * segment_slot(js[q], base, count, q);
+        double* c = terms + 2 * static_cast<std::size_t>(slots[q]);
         _mm_store_pd(c, _mm_add_pd(_mm_load_pd(c), f));
       }
-      _mm_store_pd(row + 2 * k, sum);
-    }
-    for (std::size_t k = 0; k < count; ++k) {
-      const __m128d v = _mm_add_pd(_mm_load_pd(col + 2 * k), _mm_load_pd(row + 2 * k));
+      const __m128d v = _mm_add_pd(_mm_load_pd(terms + 2 * k), sum);
       _mm_storel_pd(out.fx + first + k, v);
       _mm_storeh_pd(out.fy + first + k, v);
     }
+    std::copy(far_terms, far_terms + kRecord * far_count, out.far_force + kRecord * far_first);
     return;
   }
 #endif
-  alignas(64) double cx[kForceSegment + kScratch], cy[kForceSegment + kScratch],
-      ct[kForceSegment + kScratch];
-  alignas(64) double rx[kForceSegment], ry[kForceSegment], rt[kForceSegment];
-  for (std::size_t k = 0; k < count + kScratch; ++k) cx[k] = cy[k] = ct[k] = 0.0;
   for (std::size_t k = 0; k < count; ++k) {
     double sx = 0, sy = 0, st = 0;
     const std::int64_t row_end = row_start[first + k + 1] - shift;
@@ -640,24 +623,21 @@ inline void sum_segment(const std::int64_t* __restrict row_start,
       const double px = fx[q], py = fy[q];
       sx -= px;
       sy -= py;
-      const std::size_t slot = segment_slot(js[q], base, count, q);
-      cx[slot] += px;
-      cy[slot] += py;
+      double* c = terms + kRecord * static_cast<std::size_t>(slots[q]);
+      c[0] += px;
+      c[1] += py;
       if constexpr (kFriction) {
         const double pt = ft[q];
         st += pt;
-        ct[slot] += pt;
+        c[2] += pt;
       }
     }
-    rx[k] = sx;
-    ry[k] = sy;
-    rt[k] = st;
+    const double* c = terms + kRecord * k;
+    out.fx[first + k] = c[0] + sx;
+    out.fy[first + k] = c[1] + sy;
+    if constexpr (kFriction) out.ft[first + k] = c[2] + st;
   }
-  for (std::size_t k = 0; k < count; ++k) {
-    out.fx[first + k] = cx[k] + rx[k];
-    out.fy[first + k] = cy[k] + ry[k];
-    if constexpr (kFriction) out.ft[first + k] = ct[k] + rt[k];
-  }
+  std::copy(far_terms, far_terms + kRecord * far_count, out.far_force + kRecord * far_first);
 }
 
 /// Forces of the pairs of the grains in segments [segment_begin, segment_end) (rows in list
@@ -697,7 +677,7 @@ PairSums compute_segment_forces(const LeesEdwardsBox& box, const ContactParamete
     }
     const PairForceSource source{ring.fx + at, ring.fy + at,
                                  Law::kFriction ? ring.ft + at : nullptr, first_pair};
-    sum_segment<Law::kFriction>(row_start, in.pair_j, source, lo, hi, sums);
+    sum_segment<Law::kFriction>(row_start, source, lo, hi, sums, ring.terms);
     ++next;
   };
   for (std::size_t first = begin; first < end; first += detail::kPairBlock) {

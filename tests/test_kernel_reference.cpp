@@ -413,7 +413,9 @@ TEST(KernelReference, SegmentSumsDoNotDependOnTheSplit) {
       const SegmentSums sums = segment_sums(l);
       const std::size_t n = g.size(), segments = force_segment_count(n);
       PassScratch scratch;
-      scratch.ensure_rings(1, pair_ring_size(l.row_start.data(), n));
+      scratch.ensure_rings(
+          1, pair_ring_size(l.row_start.data(), n),
+          l.far_record_size() * segment_term_records(l.far_start.data(), segments));
       const PairForceRing ring = scratch.ring(0);
       std::fill(l.far_force.begin(), l.far_force.end(), -1.0);
       for (std::size_t s = segments; s-- > 0;) {

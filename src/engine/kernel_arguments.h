@@ -29,7 +29,7 @@ inline PairForceOutput pair_force_output(NeighborList& l) {
 /// The per-grain segment sums and far records the pair pass writes.
 inline SegmentSums segment_sums(NeighborList& l) {
   return {l.near_fx.data(),   l.near_fy.data(),   l.near_ft.data(),
-          l.far_force.data(), l.far_start.data(), l.far_pair.data()};
+          l.far_force.data(), l.far_start.data(), l.pair_slot.data()};
 }
 
 /// The grain pass's inputs: the segment sums, the far pairs and the grains' constants.

@@ -274,6 +274,7 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
 }
 
 void NeighborList::index_far(std::size_t n) {
+  constexpr auto kSegment = static_cast<std::int32_t>(kForceSegment);
   // The far records in pair order (so by segment), and where each segment's records begin.
   const std::size_t segments = force_segment_count(n);
   far_start.assign(segments + 1, 0);
@@ -284,6 +285,15 @@ void NeighborList::index_far(std::size_t n) {
     far_pair.push_back(static_cast<std::int32_t>(p));
   }
   for (std::size_t s = 0; s < segments; ++s) far_start[s + 1] += far_start[s];
+  // Each pair's j term's record in its segment's sums (SegmentSums::pair_slot).
+  pair_slot.resize(pairs());
+  for (std::size_t p = 0; p < pairs(); ++p)
+    pair_slot[p] = pair_j[p] - pair_i[p] / kSegment * kSegment;
+  for (std::size_t r = 0; r < far_pair.size(); ++r) {
+    const auto p = static_cast<std::size_t>(far_pair[r]);
+    const std::int64_t rank = static_cast<std::int64_t>(r) - far_start[pair_i[p] / kForceSegment];
+    pair_slot[p] = static_cast<std::int32_t>(kForceSegment + static_cast<std::size_t>(rank));
+  }
   // A counting sort of the far pairs by j; each j's pairs stay in list order.
   row_count_.assign(n + 1, 0);
   for (const std::int32_t p : far_pair) ++row_count_[pair_j[p] + 1];
@@ -332,14 +342,16 @@ void NeighborList::sum_stored_forces(std::size_t n) {
   if (!stores_pair_forces()) return;
   // By the pair pass's own function: the same bits.
   const SegmentSums sums{near_fx.data(),   near_fy.data(),   near_ft.data(),
-                         far_force.data(), far_start.data(), far_pair.data()};
+                         far_force.data(), far_start.data(), pair_slot.data()};
   const PairForceSource source{fx.data(), fy.data(), friction_ ? ft.data() : nullptr};
+  AlignedVector<double> terms(far_record_size() *
+                              segment_term_records(far_start.data(), force_segment_count(n)));
   for (std::size_t first = 0; first < n; first += kForceSegment) {
     const std::size_t last = std::min(n, first + kForceSegment);
     if (friction_)
-      sum_segment<true>(row_start.data(), pair_j.data(), source, first, last, sums);
+      sum_segment<true>(row_start.data(), source, first, last, sums, terms.data());
     else
-      sum_segment<false>(row_start.data(), pair_j.data(), source, first, last, sums);
+      sum_segment<false>(row_start.data(), source, first, last, sums, terms.data());
   }
 }
 

@@ -77,6 +77,8 @@ class NeighborList {
   AlignedVector<std::int32_t> far_pair;
   /// The far pairs by j: (j, record), sorted by j, then pair.
   AlignedVector<std::int32_t> far_grain, far_slot;
+  /// Per pair, where the segment sums put its j term (SegmentSums::pair_slot).
+  AlignedVector<std::int32_t> pair_slot;
 
   /// Rebuilds the derived indices (rows, far pairs) from pair_i/pair_j, e.g. after a checkpoint
   /// load; the near sums and far records are left as they are, to be loaded or recomputed.

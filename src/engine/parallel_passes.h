@@ -23,26 +23,32 @@
 namespace shearcell {
 
 /// What the passes keep between calls: the shares, the per-unit reductions and each thread's
-/// pair-force ring (allocated once, grown when a list needs more).
+/// pair-force ring and term records (allocated once, grown when a list needs more).
 struct PassScratch {
   WorkShares shares;
   std::vector<PairSums> segment_sums;
   std::vector<GrainSums> unit_sums;
-  /// Per thread: the three arrays of its PairForceRing, 2 x ring_size doubles each.
+  /// Per thread: the three arrays of its PairForceRing, 2 x ring_size doubles each, then its
+  /// term records, term_doubles doubles.
   std::vector<AlignedVector<double>> rings;
-  std::size_t ring_size = 0;
+  std::size_t ring_size = 0, term_doubles = 0;
 
-  /// Thread t's ring; ensure_rings(threads, size) must have been called.
+  /// Thread t's ring; ensure_rings(threads, ...) must have been called.
   PairForceRing ring(int t) {
     double* base = rings[static_cast<std::size_t>(t)].data();
-    return {base, base + 2 * ring_size, base + 4 * ring_size, ring_size};
+    return {base, base + 2 * ring_size, base + 4 * ring_size, ring_size, base + 6 * ring_size};
   }
-  void ensure_rings(int threads, std::size_t size) {
-    if (size > ring_size) {
-      ring_size = size;
+  /// Rings of at least `size` pairs (pair_ring_size) with `terms` doubles of term records
+  /// (segment_term_records times the record size) for `threads` threads.
+  void ensure_rings(int threads, std::size_t size, std::size_t terms) {
+    if (size > ring_size || terms > term_doubles) {
+      // Whole cache lines, so that every thread's term records start 64-byte aligned.
+      ring_size = std::max(size, ring_size);
+      term_doubles = std::max((terms + 7) / 8 * 8, term_doubles);
       rings.clear();
     }
-    while (rings.size() < static_cast<std::size_t>(threads)) rings.emplace_back(6 * ring_size, 0.0);
+    while (rings.size() < static_cast<std::size_t>(threads))
+      rings.emplace_back(6 * ring_size + term_doubles, 0.0);
   }
 };
 
@@ -77,7 +83,8 @@ PairSums run_pair_pass_units(const LeesEdwardsBox& box, const ContactParameters&
   });
   if constexpr (kSample) scratch.segment_sums.assign(segments, PairSums{});
   PairSums* per_segment = scratch.segment_sums.data();
-  scratch.ensure_rings(threads, pair_ring_size(row_start, grain_count));
+  scratch.ensure_rings(threads, pair_ring_size(row_start, grain_count),
+                       kFarRecord<Law::kFriction> * segment_term_records(sums.far_start, segments));
   run_shares(scratch.shares, threads, [&](int t, std::size_t first, std::size_t last) {
     const PairForceRing ring = scratch.ring(t);
     if constexpr (kSample) {
