@@ -294,7 +294,8 @@ GrainForce engine_grain_forces(const NeighborList& l, std::size_t n, bool fricti
 }
 
 /// Per pair: its far record (SegmentSums: all far pairs in pair order, segment s's from
-/// far_start[s]), or -1 for a pair within one segment; recomputed here from the list alone.
+/// far_start[s]), or -1 for a pair within one segment; recomputed here from the list alone, and
+/// checked against the list's own index (far_start, far_pair, pair_slot).
 std::vector<std::int64_t> far_records_by_pair(const NeighborList& l) {
   std::vector<std::int64_t> record(l.pairs(), -1);
   std::vector<std::int64_t> segment_count(l.far_start.size(), 0);
@@ -309,9 +310,19 @@ std::vector<std::int64_t> far_records_by_pair(const NeighborList& l) {
     segment_count[s + 1] += segment_count[s];
     EXPECT_EQ(segment_count[s + 1], l.far_start[s + 1]) << "segment " << s;
   }
+  // And where the segment sums put each pair's j term: j's place in the segment, or after the
+  // segment's grains, the pair's rank among the segment's far pairs.
+  EXPECT_EQ(l.pair_slot.size(), l.pairs());
   for (std::size_t p = 0; p < l.pairs(); ++p) {
+    const std::size_t si = l.pair_i[p] / kForceSegment;
     if (record[p] >= 0) {
       EXPECT_EQ(l.far_pair[static_cast<std::size_t>(record[p])], static_cast<std::int32_t>(p));
+      EXPECT_EQ(l.pair_slot[p],
+                static_cast<std::int64_t>(kForceSegment) + record[p] - l.far_start[si])
+          << "pair " << p;
+    } else {
+      EXPECT_EQ(static_cast<std::size_t>(l.pair_slot[p]), l.pair_j[p] - si * kForceSegment)
+          << "pair " << p;
     }
   }
   return record;
