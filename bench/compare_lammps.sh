@@ -77,11 +77,17 @@ done
 import statistics, sys
 rows = [line.split() for line in open(sys.argv[1]) if line.strip()]
 print()
-print("| threads / ranks | LAMMPS particle-steps/s | shearcell particle-steps/s | ratio |")
-print("|---|---|---|---|")
+print("| threads / ranks | LAMMPS particle-steps/s | shearcell particle-steps/s | ratio | per round |")
+print("|---|---|---|---|---|")
 for t in sorted({r[0] for r in rows}, key=int):
-    lammps = statistics.median(float(r[1]) for r in rows if r[0] == t)
-    ours = statistics.median(float(r[2]) for r in rows if r[0] == t)
-    print(f"| {t} | {lammps:.3g} | {ours:.3g} | {ours / lammps:.2f} |")
-print(f"(medians of {len(rows) // len({r[0] for r in rows})} rounds)")
+    mine = [r for r in rows if r[0] == t]
+    lammps = statistics.median(float(r[1]) for r in mine)
+    ours = statistics.median(float(r[2]) for r in mine)
+    # The two runs of a round are back to back, so their ratio sees one state of a shared
+    # machine: its median and range say how far the ratio of the medians can be trusted.
+    rounds = sorted(float(r[2]) / float(r[1]) for r in mine)
+    spread = f"{statistics.median(rounds):.2f} ({rounds[0]:.2f}-{rounds[-1]:.2f})"
+    print(f"| {t} | {lammps:.3g} | {ours:.3g} | {ours / lammps:.2f} | {spread} |")
+print(f"(medians of {len(rows) // len({r[0] for r in rows})} rounds; per round: median and range "
+      "of the rounds' own ratios)")
 EOF
