@@ -285,7 +285,8 @@ void NeighborList::index_far(std::size_t n) {
     far_pair.push_back(static_cast<std::int32_t>(p));
   }
   for (std::size_t s = 0; s < segments; ++s) far_start[s + 1] += far_start[s];
-  // Each pair's j term's record in its segment's sums (SegmentSums::pair_slot).
+  // Each pair's j term's record in its segment's sums (SegmentSums::pair_slot): j's place in the
+  // segment, then for the far pairs their own records after the segment's grains.
   pair_slot.resize(pairs());
   for (std::size_t p = 0; p < pairs(); ++p)
     pair_slot[p] = pair_j[p] - pair_i[p] / kSegment * kSegment;

@@ -29,7 +29,8 @@ struct PassScratch {
   std::vector<PairSums> segment_sums;
   std::vector<GrainSums> unit_sums;
   /// Per thread: the three arrays of its PairForceRing, 2 x ring_size doubles each, then its
-  /// term records, term_doubles doubles.
+  /// term records, term_doubles doubles (64-byte aligned, as ring_size is a multiple of the pair
+  /// block).
   std::vector<AlignedVector<double>> rings;
   std::size_t ring_size = 0, term_doubles = 0;
 
@@ -42,9 +43,8 @@ struct PassScratch {
   /// (segment_term_records times the record size) for `threads` threads.
   void ensure_rings(int threads, std::size_t size, std::size_t terms) {
     if (size > ring_size || terms > term_doubles) {
-      // Whole cache lines, so that every thread's term records start 64-byte aligned.
       ring_size = std::max(size, ring_size);
-      term_doubles = std::max((terms + 7) / 8 * 8, term_doubles);
+      term_doubles = std::max(terms, term_doubles);
       rings.clear();
     }
     while (rings.size() < static_cast<std::size_t>(threads))
