@@ -530,6 +530,87 @@ inline std::size_t segment_term_records(const std::int64_t* far_start, std::size
   return kForceSegment + static_cast<std::size_t>(most);
 }
 
+namespace detail {
+/// sum_segment's loop over the rows of grains [first, first + count): each pair's j term into
+/// its record of `terms` (SegmentSums::pair_slot), each grain's sum (its j terms, then its row)
+/// to `out`. One of three forms, by law and SIMD level; all add in the same order.
+template <bool kFriction>
+inline void sum_segment_rows(const std::int64_t* __restrict row_start, const PairForceSource& in,
+                             std::size_t first, std::size_t count, const SegmentSums& out,
+                             double* __restrict terms) {
+  // Pair p's force is at p - in.base; the loops count q = p - in.base.
+  const double* __restrict fx = in.fx;
+  const double* __restrict fy = in.fy;
+  const double* __restrict ft = in.ft;
+  const std::int64_t shift = in.base;
+  const std::int32_t* __restrict slots = out.pair_slot + shift;
+  constexpr std::size_t kRecord = kFarRecord<kFriction>;
+#if defined(__AVX__)
+  if constexpr (kFriction) {
+    const __m256d zero = _mm256_setzero_pd();
+    const __m256d row_sign = _mm256_set_pd(0.0, 0.0, -0.0, -0.0);  // row terms: -F_x, -F_y, +F_t
+    for (std::size_t k = 0; k < count; ++k) {
+      __m256d sum = zero;
+      const std::int64_t row_end = row_start[first + k + 1] - shift;
+      for (std::int64_t q = row_start[first + k] - shift; q < row_end; ++q) {
+        const __m256d f = _mm256_set_pd(0.0, ft[q], fy[q], fx[q]);  // lanes x, y, t, unused
+        sum = _mm256_add_pd(sum, _mm256_xor_pd(f, row_sign));
+        double* c = terms + 4 * static_cast<std::size_t>(slots[q]);
+        _mm256_store_pd(c, _mm256_add_pd(_mm256_load_pd(c), f));
+      }
+      alignas(32) double v[4];
+      _mm256_store_pd(v, _mm256_add_pd(_mm256_load_pd(terms + 4 * k), sum));
+      out.fx[first + k] = v[0];
+      out.fy[first + k] = v[1];
+      out.ft[first + k] = v[2];
+    }
+    return;
+  }
+#endif
+#if defined(__SSE2__)
+  if constexpr (!kFriction) {
+    const __m128d zero = _mm_setzero_pd();
+    const __m128d row_sign = _mm_set1_pd(-0.0);  // row terms are -F
+    for (std::size_t k = 0; k < count; ++k) {
+      __m128d sum = zero;
+      const std::int64_t row_end = row_start[first + k + 1] - shift;
+      for (std::int64_t q = row_start[first + k] - shift; q < row_end; ++q) {
+        const __m128d f = _mm_set_pd(fy[q], fx[q]);  // lanes x, y
+        sum = _mm_add_pd(sum, _mm_xor_pd(f, row_sign));
+        double* c = terms + 2 * static_cast<std::size_t>(slots[q]);
+        _mm_store_pd(c, _mm_add_pd(_mm_load_pd(c), f));
+      }
+      const __m128d v = _mm_add_pd(_mm_load_pd(terms + 2 * k), sum);
+      _mm_storel_pd(out.fx + first + k, v);
+      _mm_storeh_pd(out.fy + first + k, v);
+    }
+    return;
+  }
+#endif
+  for (std::size_t k = 0; k < count; ++k) {
+    double sx = 0, sy = 0, st = 0;
+    const std::int64_t row_end = row_start[first + k + 1] - shift;
+    for (std::int64_t q = row_start[first + k] - shift; q < row_end; ++q) {
+      const double px = fx[q], py = fy[q];
+      sx -= px;
+      sy -= py;
+      double* c = terms + kRecord * static_cast<std::size_t>(slots[q]);
+      c[0] += px;
+      c[1] += py;
+      if constexpr (kFriction) {
+        const double pt = ft[q];
+        st += pt;
+        c[2] += pt;
+      }
+    }
+    const double* c = terms + kRecord * k;
+    out.fx[first + k] = c[0] + sx;
+    out.fy[first + k] = c[1] + sy;
+    if constexpr (kFriction) out.ft[first + k] = c[2] + st;
+  }
+}
+}  // namespace detail
+
 /// The near sums of the grains [first, last) of one segment (last - first <= kForceSegment), from
 /// the pair forces of their rows: per grain, the sum of its terms as j (pairs in earlier rows of
 /// the segment, ascending), plus the sum of its own row (ascending, from zero). A far pair's j
@@ -557,12 +638,6 @@ template <bool kFriction>
   const std::size_t s = first / kForceSegment;
   const std::int64_t far_first = out.far_start[s];
   const auto far_count = static_cast<std::size_t>(out.far_start[s + 1] - far_first);
-  // Pair p's force is at p - in.base; the loops count q = p - in.base.
-  const double* __restrict fx = in.fx;
-  const double* __restrict fy = in.fy;
-  const double* __restrict ft = in.ft;
-  const std::int64_t shift = in.base;
-  const std::int32_t* __restrict slots = out.pair_slot + shift;
   double* __restrict far_terms = terms + kRecord * kForceSegment;
   std::fill(terms, terms + kRecord * count, 0.0);
   for (std::size_t r = 0; r < far_count; ++r) {
@@ -572,71 +647,7 @@ template <bool kFriction>
       far_terms[kRecord * r + 3] = 0.0;  // unused lane: the term adds 0 to it
     }
   }
-#if defined(__AVX__)
-  if constexpr (kFriction) {
-    const __m256d zero = _mm256_setzero_pd();
-    const __m256d row_sign = _mm256_set_pd(0.0, 0.0, -0.0, -0.0);  // row terms: -F_x, -F_y, +F_t
-    for (std::size_t k = 0; k < count; ++k) {
-      __m256d sum = zero;
-      const std::int64_t row_end = row_start[first + k + 1] - shift;
-      for (std::int64_t q = row_start[first + k] - shift; q < row_end; ++q) {
-        const __m256d f = _mm256_set_pd(0.0, ft[q], fy[q], fx[q]);  // lanes x, y, t, unused
-        sum = _mm256_add_pd(sum, _mm256_xor_pd(f, row_sign));
-        double* c = terms + 4 * static_cast<std::size_t>(slots[q]);
-        _mm256_store_pd(c, _mm256_add_pd(_mm256_load_pd(c), f));
-      }
-      alignas(32) double v[4];
-      _mm256_store_pd(v, _mm256_add_pd(_mm256_load_pd(terms + 4 * k), sum));
-      out.fx[first + k] = v[0];
-      out.fy[first + k] = v[1];
-      out.ft[first + k] = v[2];
-    }
-    std::copy(far_terms, far_terms + kRecord * far_count, out.far_force + kRecord * far_first);
-    return;
-  }
-#endif
-#if defined(__SSE2__)
-  if constexpr (!kFriction) {
-    const __m128d zero = _mm_setzero_pd();
-    const __m128d row_sign = _mm_set1_pd(-0.0);  // row terms are -F
-    for (std::size_t k = 0; k < count; ++k) {
-      __m128d sum = zero;
-      const std::int64_t row_end = row_start[first + k + 1] - shift;
-      for (std::int64_t q = row_start[first + k] - shift; q < row_end; ++q) {
-        const __m128d f = _mm_set_pd(fy[q], fx[q]);  // lanes x, y
-        sum = _mm_add_pd(sum, _mm_xor_pd(f, row_sign));
-        double* c = terms + 2 * static_cast<std::size_t>(slots[q]);
-        _mm_store_pd(c, _mm_add_pd(_mm_load_pd(c), f));
-      }
-      const __m128d v = _mm_add_pd(_mm_load_pd(terms + 2 * k), sum);
-      _mm_storel_pd(out.fx + first + k, v);
-      _mm_storeh_pd(out.fy + first + k, v);
-    }
-    std::copy(far_terms, far_terms + kRecord * far_count, out.far_force + kRecord * far_first);
-    return;
-  }
-#endif
-  for (std::size_t k = 0; k < count; ++k) {
-    double sx = 0, sy = 0, st = 0;
-    const std::int64_t row_end = row_start[first + k + 1] - shift;
-    for (std::int64_t q = row_start[first + k] - shift; q < row_end; ++q) {
-      const double px = fx[q], py = fy[q];
-      sx -= px;
-      sy -= py;
-      double* c = terms + kRecord * static_cast<std::size_t>(slots[q]);
-      c[0] += px;
-      c[1] += py;
-      if constexpr (kFriction) {
-        const double pt = ft[q];
-        st += pt;
-        c[2] += pt;
-      }
-    }
-    const double* c = terms + kRecord * k;
-    out.fx[first + k] = c[0] + sx;
-    out.fy[first + k] = c[1] + sy;
-    if constexpr (kFriction) out.ft[first + k] = c[2] + st;
-  }
+  detail::sum_segment_rows<kFriction>(row_start, in, first, count, out, terms);
   std::copy(far_terms, far_terms + kRecord * far_count, out.far_force + kRecord * far_first);
 }
 
