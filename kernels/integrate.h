@@ -232,9 +232,12 @@ GrainSums integrate_grain_blocks(const GrainPassControl& c, const GrainPassInput
         pvx[g] = vx;
       }
     }
-    store_grain_view(s.view + GrainView::kStride * first, 0, count, px + first, py + first,
-                     block_vx_est, block_vy_est, kFriction ? block_omega_est : nullptr,
-                     radius + first);
+    double* view = s.view + GrainView::stride(kFriction) * first;
+    if constexpr (kFriction)
+      store_grain_view(view, 0, count, px + first, py + first, block_vx_est, block_vy_est,
+                       block_omega_est, radius + first);
+    else
+      store_grain_view(view, 0, count, px + first, py + first, block_vx_est, block_vy_est);
   }
   GrainSums sums;
   sums.kinetic_xx = kxx;

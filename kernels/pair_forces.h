@@ -11,9 +11,10 @@
 // until they are summed; storing them per pair is optional.
 //
 // Vectorisation. Pairs are processed in blocks of kPairBlock, each in four stages:
-//   0. load both grains of every pair into block buffers: from the grain view (one 64-byte record
-//      per grain, read with one load per grain and transposed in registers: Zen's gathers cost
-//      more than twice as much) or, without a view, with gathers from the grain arrays;
+//   0. load both grains of every pair into block buffers: from the grain view (one record per
+//      grain, 64 bytes frictional, 32 frictionless, read with one or two loads per grain and
+//      transposed in registers: Zen's gathers cost more than twice as much) or, without a view,
+//      with gathers from the grain arrays;
 //   1. separations and contact tests (the shared code of lees_edwards.h);
 //   2. square roots, with SIMD instructions: std::sqrt may set errno, and with errno semantics
 //      (the build does not pass -fno-math-errno) GCC vectorises no loop that calls it; the
@@ -48,15 +49,20 @@ struct PairForceInput {
   const std::int32_t* __restrict pair_j;
   const double* __restrict damping;  ///< eta_n per pair
   /// Optional: the grain view (see GrainView); when given, the pair loop reads the grains' x, y,
-  /// vx, vy, omega and radius from it instead of from the arrays above.
+  /// vx, vy (and omega, radius: frictional laws) from it instead of from the arrays above.
   const double* __restrict view = nullptr;
+  /// Per pair, R_i + R_j: frictionless laws take the contact distance from here (they read no
+  /// radius), frictional laws from the radii, which their rolling velocity needs anyway.
+  const double* __restrict contact_distance = nullptr;
 };
 
-/// The grain view: per grain, the values the pair loop reads, in one 64-byte record: x, y, the
-/// velocity estimate (vx, vy, omega) and the radius, then two unused slots. The grain pass writes
-/// it as it moves the grains (integrate.h).
+/// The grain view: per grain, the values the pair loop reads, in one record of `stride` doubles:
+/// x, y and the velocity estimate (vx, vy), then for frictional laws omega, the radius and two
+/// unused slots (64 bytes); a frictionless record is those first four alone (32 bytes: half the
+/// loads, a third of the shuffles, half the cache). The grain pass writes it as it moves the
+/// grains (integrate.h).
 struct GrainView {
-  static constexpr std::size_t kStride = 8;
+  static constexpr std::size_t stride(bool friction) { return friction ? 8 : 4; }
   enum Field { kX = 0, kY, kVx, kVy, kOmega, kRadius };
 };
 
@@ -133,6 +139,17 @@ inline __m512d unpack_low(__m512d a, __m512d b) {
 inline __m512d unpack_high(__m512d a, __m512d b) {
   return _mm512_maskz_unpackhi_pd(0xFF, a, b);
 }
+/// (low | high), and the halves of a.
+inline __m512d join_halves(__m256d low, __m256d high) {
+  const __m512d zero = _mm512_setzero_pd();
+  return _mm512_maskz_insertf64x4(0xFF, _mm512_maskz_insertf64x4(0xFF, zero, low, 0), high, 1);
+}
+inline __m256d lower_half(__m512d a) {
+  return _mm512_maskz_extractf64x4_pd(0xFF, a, 0);
+}
+inline __m256d upper_half(__m512d a) {
+  return _mm512_maskz_extractf64x4_pd(0xFF, a, 1);
+}
 /// 128-bit lanes (a[0], a[2], b[0], b[2]) for kOdd = 0, (a[1], a[3], b[1], b[3]) for kOdd = 1.
 template <int kOdd>
 inline __m512d pick_lanes(__m512d a, __m512d b) {
@@ -160,29 +177,53 @@ inline void transpose8(const __m512d in[8], __m512d out[8]) {
 }
 #endif
 
-/// The six fields of grain idx[k], k < n (a multiple of 8), from the view to field[f][k].
+/// The fields of grain idx[k], k < n (a multiple of 8), from the view to field[f][k]: all six of
+/// a frictional record, or the four of a frictionless one.
+template <bool kFriction>
 inline void load_view(const double* __restrict view, const std::int32_t* __restrict idx,
                       std::size_t n, double* const* field) {
+  constexpr std::size_t kStride = GrainView::stride(kFriction);
+  constexpr int kFields = kFriction ? 6 : 4;
 #if defined(__AVX512F__)
-  for (std::size_t k = 0; k < n; k += 8) {
-    __m512d rows[8], columns[8];
-    for (int l = 0; l < 8; ++l) rows[l] = _mm512_load_pd(view + GrainView::kStride * idx[k + l]);
-    transpose8(rows, columns);
-    for (int f = 0; f < 6; ++f) _mm512_store_pd(field[f] + k, columns[f]);
+  if constexpr (kFriction) {
+    for (std::size_t k = 0; k < n; k += 8) {
+      __m512d rows[8], columns[8];
+      for (int l = 0; l < 8; ++l) rows[l] = _mm512_load_pd(view + kStride * idx[k + l]);
+      transpose8(rows, columns);
+      for (int f = 0; f < kFields; ++f) _mm512_store_pd(field[f] + k, columns[f]);
+    }
+  } else {
+    // Records of 4 doubles, two per register: p[m] = (record 2m' | record 2m' + 2) pairs the
+    // grains so that the unpacks and lane picks below leave each field in grain order.
+    auto pair_rows = [&](std::size_t k, int a, int b) {
+      return join_halves(_mm256_load_pd(view + kStride * idx[k + a]),
+                         _mm256_load_pd(view + kStride * idx[k + b]));
+    };
+    for (std::size_t k = 0; k < n; k += 8) {
+      const __m512d p0 = pair_rows(k, 0, 2), p1 = pair_rows(k, 1, 3);
+      const __m512d p2 = pair_rows(k, 4, 6), p3 = pair_rows(k, 5, 7);
+      // (x, x, vx, vx) of grains 0 1 | 2 3, and 4 5 | 6 7; (y, y, vy, vy) likewise.
+      const __m512d xv_low = unpack_low(p0, p1), yv_low = unpack_high(p0, p1);
+      const __m512d xv_high = unpack_low(p2, p3), yv_high = unpack_high(p2, p3);
+      _mm512_store_pd(field[GrainView::kX] + k, pick_lanes<0>(xv_low, xv_high));
+      _mm512_store_pd(field[GrainView::kVx] + k, pick_lanes<1>(xv_low, xv_high));
+      _mm512_store_pd(field[GrainView::kY] + k, pick_lanes<0>(yv_low, yv_high));
+      _mm512_store_pd(field[GrainView::kVy] + k, pick_lanes<1>(yv_low, yv_high));
+    }
   }
 #else
   for (std::size_t k = 0; k < n; ++k)
-    for (int f = 0; f < 6; ++f) field[f][k] = view[GrainView::kStride * idx[k] + f];
+    for (int f = 0; f < kFields; ++f) field[f][k] = view[kStride * idx[k] + f];
 #endif
 }
 
 }  // namespace detail
 
-/// Writes the view records of grains [first, first + count) from the grain arrays (omega null for
-/// frictionless scenes: its slot is 0).
+/// Writes the frictional view records of grains [first, first + count) from the grain arrays.
 inline void store_grain_view(double* __restrict view, std::size_t first, std::size_t count,
                              const double* x, const double* y, const double* vx, const double* vy,
                              const double* omega, const double* radius) {
+  constexpr std::size_t kStride = GrainView::stride(true);
   std::size_t k = 0;
 #if defined(__AVX512F__)
   const __m512d zero = _mm512_setzero_pd();
@@ -192,25 +233,64 @@ inline void store_grain_view(double* __restrict view, std::size_t first, std::si
                                _mm512_loadu_pd(y + g),
                                _mm512_loadu_pd(vx + g),
                                _mm512_loadu_pd(vy + g),
-                               omega != nullptr ? _mm512_loadu_pd(omega + g) : zero,
+                               _mm512_loadu_pd(omega + g),
                                _mm512_loadu_pd(radius + g),
                                zero,
                                zero};
     __m512d rows[8];
     detail::transpose8(fields, rows);
-    for (int l = 0; l < 8; ++l) _mm512_store_pd(view + GrainView::kStride * (g + l), rows[l]);
+    for (int l = 0; l < 8; ++l) _mm512_store_pd(view + kStride * (g + l), rows[l]);
   }
 #endif
   for (; k < count; ++k) {
     const std::size_t g = first + k;
-    double* r = view + GrainView::kStride * g;
+    double* r = view + kStride * g;
     r[GrainView::kX] = x[g];
     r[GrainView::kY] = y[g];
     r[GrainView::kVx] = vx[g];
     r[GrainView::kVy] = vy[g];
-    r[GrainView::kOmega] = omega != nullptr ? omega[g] : 0.0;
+    r[GrainView::kOmega] = omega[g];
     r[GrainView::kRadius] = radius[g];
     r[6] = r[7] = 0.0;
+  }
+}
+
+/// Writes the frictionless view records (x, y, vx, vy) of grains [first, first + count).
+inline void store_grain_view(double* __restrict view, std::size_t first, std::size_t count,
+                             const double* x, const double* y, const double* vx, const double* vy) {
+  constexpr std::size_t kStride = GrainView::stride(false);
+  std::size_t k = 0;
+#if defined(__AVX512F__)
+  // The inverse of load_view's shuffles: (x, y) and (vx, vy) pairs per grain, then each register
+  // holds records (g | g + 2) for its two 256-bit stores.
+  const __m512i even_rows = _mm512_set_epi64(11, 10, 3, 2, 9, 8, 1, 0);
+  const __m512i odd_rows = _mm512_set_epi64(15, 14, 7, 6, 13, 12, 5, 4);
+  for (; k + 8 <= count; k += 8) {
+    const std::size_t g = first + k;
+    const __m512d fx = _mm512_loadu_pd(x + g), fy = _mm512_loadu_pd(y + g);
+    const __m512d fvx = _mm512_loadu_pd(vx + g), fvy = _mm512_loadu_pd(vy + g);
+    // (x, y) of grains 0 2 4 6 and 1 3 5 7; (vx, vy) likewise.
+    const __m512d xy_even = detail::unpack_low(fx, fy), xy_odd = detail::unpack_high(fx, fy);
+    const __m512d v_even = detail::unpack_low(fvx, fvy), v_odd = detail::unpack_high(fvx, fvy);
+    const __m512d rows[4] = {_mm512_permutex2var_pd(xy_even, even_rows, v_even),  // grains 0 | 2
+                             _mm512_permutex2var_pd(xy_odd, even_rows, v_odd),    // 1 | 3
+                             _mm512_permutex2var_pd(xy_even, odd_rows, v_even),   // 4 | 6
+                             _mm512_permutex2var_pd(xy_odd, odd_rows, v_odd)};    // 5 | 7
+    constexpr int kFirst[4] = {0, 1, 4, 5};
+    for (int m = 0; m < 4; ++m) {
+      double* r = view + kStride * (g + kFirst[m]);
+      _mm256_store_pd(r, detail::lower_half(rows[m]));
+      _mm256_store_pd(r + 2 * kStride, detail::upper_half(rows[m]));
+    }
+  }
+#endif
+  for (; k < count; ++k) {
+    const std::size_t g = first + k;
+    double* r = view + kStride * g;
+    r[GrainView::kX] = x[g];
+    r[GrainView::kY] = y[g];
+    r[GrainView::kVx] = vx[g];
+    r[GrainView::kVy] = vy[g];
   }
 }
 
@@ -233,31 +313,38 @@ struct PairAccumulator {
 };
 
 /// The pair loop over `padded` entries, a multiple of kPairLanes and at most kPairBlock: entry k
-/// joins grains li[k] and lj[k] with damping eta[k] and tangential spring xi_inout[k] (frictional
-/// laws; updated in place), and its force on lj[k] goes to fx_out[k], fy_out[k], ft_out[k]. An
-/// entry with li[k] == lj[k] is a placeholder (for a pair evaluated elsewhere, or padding): it is
-/// treated as not touching, yields exact zeros and reads no grain but lj[k].
+/// joins grains li[k] and lj[k] with damping eta[k], contact distance reach_in[k] (frictionless
+/// laws; frictional ones add the radii) and tangential spring xi_inout[k] (frictional laws;
+/// updated in place), and its force on lj[k] goes to fx_out[k], fy_out[k], ft_out[k]. An entry
+/// with li[k] == lj[k] is a placeholder (for a pair evaluated elsewhere, or padding; its contact
+/// distance must be positive): it is treated as not touching, yields exact zeros and reads no
+/// grain but lj[k].
 template <class Law, class Real, bool kSample>
 inline void pair_lanes(const LeesEdwardsBox& b, const PairConstants<Real>& c,
                        const PairForceInput& in, std::size_t padded,
                        const std::int32_t* __restrict li, const std::int32_t* __restrict lj,
-                       const double* __restrict eta, double* __restrict xi_inout,
-                       double* __restrict fx_out, double* __restrict fy_out,
-                       double* __restrict ft_out, PairAccumulator& acc) {
+                       const double* __restrict eta, const double* __restrict reach_in,
+                       double* __restrict xi_inout, double* __restrict fx_out,
+                       double* __restrict fy_out, double* __restrict ft_out, PairAccumulator& acc) {
   const Real kn = c.kn, kt = c.kt, mu = c.mu, dt = c.dt;
 
-  // Stage 0: both grains of every entry, field by field.
-  alignas(64) double gi[6][kPairBlock], gj[6][kPairBlock];
+  // Stage 0: both grains of every entry, field by field (x, y, vx, vy, and for frictional laws
+  // omega and the radius).
+  constexpr int kFields = Law::kFriction ? 6 : 4;
+  alignas(64) double gi[kFields][kPairBlock], gj[kFields][kPairBlock];
   {
-    double* const fi[6] = {gi[0], gi[1], gi[2], gi[3], gi[4], gi[5]};
-    double* const fj[6] = {gj[0], gj[1], gj[2], gj[3], gj[4], gj[5]};
+    double* fi[kFields];
+    double* fj[kFields];
+    for (int f = 0; f < kFields; ++f) {
+      fi[f] = gi[f];
+      fj[f] = gj[f];
+    }
     if (in.view != nullptr) {
-      load_view(in.view, li, padded, fi);
-      load_view(in.view, lj, padded, fj);
+      load_view<Law::kFriction>(in.view, li, padded, fi);
+      load_view<Law::kFriction>(in.view, lj, padded, fj);
     } else {
-      const double* const arrays[6] = {
-          in.x, in.y, in.vx, in.vy, Law::kFriction ? in.omega : in.radius, in.radius};
-      for (int f = 0; f < 6; ++f) {
+      const double* const arrays[6] = {in.x, in.y, in.vx, in.vy, in.omega, in.radius};
+      for (int f = 0; f < kFields; ++f) {
         const double* __restrict a = arrays[f];
         double* __restrict ti = fi[f];
         double* __restrict tj = fj[f];
@@ -273,14 +360,15 @@ inline void pair_lanes(const LeesEdwardsBox& b, const PairConstants<Real>& c,
   const double* __restrict yi = gi[GrainView::kY];
   const double* __restrict vxi = gi[GrainView::kVx];
   const double* __restrict vyi = gi[GrainView::kVy];
-  const double* __restrict wi = gi[GrainView::kOmega];
-  const double* __restrict ri_b = gi[GrainView::kRadius];
   const double* __restrict xj = gj[GrainView::kX];
   const double* __restrict yj = gj[GrainView::kY];
   const double* __restrict vxj = gj[GrainView::kVx];
   const double* __restrict vyj = gj[GrainView::kVy];
-  const double* __restrict wj = gj[GrainView::kOmega];
-  const double* __restrict rj_b = gj[GrainView::kRadius];
+  // Frictional laws only (a frictionless block has no such rows: these then point at x, unread).
+  const double* __restrict wi = gi[Law::kFriction ? GrainView::kOmega : 0];
+  const double* __restrict ri_b = gi[Law::kFriction ? GrainView::kRadius : 0];
+  const double* __restrict wj = gj[Law::kFriction ? GrainView::kOmega : 0];
+  const double* __restrict rj_b = gj[Law::kFriction ? GrainView::kRadius : 0];
 
   // Stage buffers: separation (double, as it was formed), image index, |r| or the contact distance
   // (Real) whose root the middle stage takes, and the contact test as a factor 1 or 0.
@@ -296,7 +384,7 @@ inline void pair_lanes(const LeesEdwardsBox& b, const PairConstants<Real>& c,
     sep_y[k] = s.dy;
     image[k] = s.image;
     const Real dx = Real(s.dx), dy = Real(s.dy);
-    const Real contact_distance = Real(ri_b[k] + rj_b[k]);
+    const Real contact_distance = Real(Law::kFriction ? ri_b[k] + rj_b[k] : reach_in[k]);
     const Real r2 = dx * dx + dy * dy;
     // Far pairs evaluate at a safe distance and are masked out, so the loops have no branch. The
     // mask enters the force stage as a factor: a multiplication gives GCC no repeated condition
@@ -365,27 +453,30 @@ inline void pair_lanes(const LeesEdwardsBox& b, const PairConstants<Real>& c,
 template <class Law, class Real, bool kSample>
 inline void pair_block(const LeesEdwardsBox& b, const PairConstants<Real>& c,
                        const PairForceInput& in, std::size_t count, const std::int32_t* bi,
-                       const std::int32_t* bj, const double* eta, double* xi, double* fx_out,
-                       double* fy_out, double* ft_out, PairAccumulator& acc) {
+                       const std::int32_t* bj, const double* eta, const double* reach, double* xi,
+                       double* fx_out, double* fy_out, double* ft_out, PairAccumulator& acc) {
   if (count % kPairLanes == 0) {
-    pair_lanes<Law, Real, kSample>(b, c, in, count, bi, bj, eta, xi, fx_out, fy_out, ft_out, acc);
+    pair_lanes<Law, Real, kSample>(b, c, in, count, bi, bj, eta, reach, xi, fx_out, fy_out, ft_out,
+                                   acc);
     return;
   }
   const std::size_t padded = (count + kPairLanes - 1) / kPairLanes * kPairLanes;
   alignas(64) std::int32_t li[kPairBlock], lj[kPairBlock];
-  alignas(64) double leta[kPairBlock], lxi[kPairBlock];
+  alignas(64) double leta[kPairBlock], lreach[kPairBlock], lxi[kPairBlock];
   alignas(64) double lfx[kPairBlock], lfy[kPairBlock], lft[kPairBlock];
   for (std::size_t k = 0; k < count; ++k) {
     li[k] = bi[k];
     lj[k] = bj[k];
     leta[k] = eta[k];
+    lreach[k] = Law::kFriction ? 1.0 : reach[k];
     lxi[k] = Law::kFriction ? xi[k] : 0.0;
   }
   for (std::size_t k = count; k < padded; ++k) {
     li[k] = lj[k] = bj[0];
     leta[k] = lxi[k] = 0.0;
+    lreach[k] = 1.0;  // any positive distance: a placeholder only needs a finite direction
   }
-  pair_lanes<Law, Real, kSample>(b, c, in, padded, li, lj, leta, lxi, lfx, lfy, lft, acc);
+  pair_lanes<Law, Real, kSample>(b, c, in, padded, li, lj, leta, lreach, lxi, lfx, lfy, lft, acc);
   for (std::size_t k = 0; k < count; ++k) {
     fx_out[k] = lfx[k];
     fy_out[k] = lfy[k];
@@ -414,11 +505,13 @@ template <class Law, class Real, bool kSample>
 inline void pair_block_at(const LeesEdwardsBox& b, const PairConstants<Real>& c,
                           const PairForceInput& in, const PairForceOutput& out, std::size_t first,
                           std::size_t count, PairAccumulator& acc) {
-  // Frictionless laws have no tangential arrays (null pointers, not to be offset).
+  // Frictionless laws have no tangential arrays, frictional ones no contact distances (null
+  // pointers, not to be offset).
   pair_block<Law, Real, kSample>(b, c, in, count, in.pair_i + first, in.pair_j + first,
-                                 in.damping + first, Law::kFriction ? out.spring + first : nullptr,
-                                 out.fx + first, out.fy + first,
-                                 Law::kFriction ? out.ft + first : nullptr, acc);
+                                 in.damping + first,
+                                 Law::kFriction ? nullptr : in.contact_distance + first,
+                                 Law::kFriction ? out.spring + first : nullptr, out.fx + first,
+                                 out.fy + first, Law::kFriction ? out.ft + first : nullptr, acc);
 }
 
 }  // namespace detail
@@ -699,6 +792,7 @@ PairSums compute_segment_forces(const LeesEdwardsBox& box, const ContactParamete
     double* __restrict rft = Law::kFriction ? ring.ft + at : nullptr;
     detail::pair_block<Law, Real, kSample>(
         b, c, in, count, in.pair_i + first, in.pair_j + first, in.damping + first,
+        Law::kFriction ? nullptr : in.contact_distance + first,
         Law::kFriction ? out.spring + first : nullptr, rfx, rfy, rft, acc);
     if (store) {
       std::copy(rfx, rfx + count, out.fx + first);

@@ -98,9 +98,13 @@ std::vector<PairResult> kernel_forces(Simulation& sim, bool use_view,
   Grains& g = sim.grains;
   NeighborList& l = sim.list;
   // The view as the engine's grain pass leaves it.
-  std::vector<double, AlignedAllocator<double>> view(GrainView::kStride * g.size());
-  store_grain_view(view.data(), 0, g.size(), g.x.data(), g.y.data(), g.vx_est.data(),
-                   g.vy_est.data(), Law::kFriction ? g.omega_est.data() : nullptr, g.radius.data());
+  std::vector<double, AlignedAllocator<double>> view(GrainView::stride(Law::kFriction) * g.size());
+  if constexpr (Law::kFriction)
+    store_grain_view(view.data(), 0, g.size(), g.x.data(), g.y.data(), g.vx_est.data(),
+                     g.vy_est.data(), g.omega_est.data(), g.radius.data());
+  else
+    store_grain_view(view.data(), 0, g.size(), g.x.data(), g.y.data(), g.vx_est.data(),
+                     g.vy_est.data());
   PairForceInput in = pair_force_input(g, l);
   in.view = use_view ? view.data() : nullptr;
   std::vector<double> fx(l.pairs()), fy(l.pairs()), ft(l.pairs()),
@@ -253,24 +257,33 @@ TEST(KernelReference, EngineStepMatchesScalarLoop) {
 }
 
 TEST(KernelReference, VelocityEstimatesComeBackFromTheGrainView) {
-  // A step writes v~ to the grain view only; the arrays get it back on request, and recomputing
-  // forces from arrays that were not brought back is refused.
-  Simulation sim = sheared_packing(true);
-  const Grains before = sim.grains;
-  sim.advance();
-  EXPECT_THROW(sim.recompute_forces(), std::logic_error);
-  sim.sync_velocity_estimates();
-  const Grains& g = sim.grains;
-  std::size_t moved = 0;
-  for (std::size_t k = 0; k < g.size(); ++k) {
-    const double* record = sim.list.grain_view.data() + GrainView::kStride * k;
-    ASSERT_EQ(g.vx_est[k], record[GrainView::kVx]) << "grain " << k;
-    ASSERT_EQ(g.vy_est[k], record[GrainView::kVy]) << "grain " << k;
-    ASSERT_EQ(g.omega_est[k], record[GrainView::kOmega]) << "grain " << k;
-    moved += g.vx_est[k] != before.vx_est[k] ? 1 : 0;
+  // A step writes v~ to the grain view only (a record of 8 doubles frictional, 4 frictionless);
+  // the arrays get it back on request, and recomputing forces from arrays that were not brought
+  // back is refused.
+  for (const bool friction : {true, false}) {
+    Simulation sim = sheared_packing(friction);
+    const Grains before = sim.grains;
+    sim.advance();
+    EXPECT_THROW(sim.recompute_forces(), std::logic_error);
+    sim.sync_velocity_estimates();
+    const Grains& g = sim.grains;
+    ASSERT_EQ(sim.list.grain_view.size(), GrainView::stride(friction) * g.size());
+    std::size_t moved = 0;
+    for (std::size_t k = 0; k < g.size(); ++k) {
+      const double* record = sim.list.grain_view.data() + GrainView::stride(friction) * k;
+      ASSERT_EQ(g.x[k], record[GrainView::kX]) << "grain " << k << ", friction " << friction;
+      ASSERT_EQ(g.y[k], record[GrainView::kY]) << "grain " << k << ", friction " << friction;
+      ASSERT_EQ(g.vx_est[k], record[GrainView::kVx]) << "grain " << k << ", friction " << friction;
+      ASSERT_EQ(g.vy_est[k], record[GrainView::kVy]) << "grain " << k << ", friction " << friction;
+      if (friction) {
+        ASSERT_EQ(g.omega_est[k], record[GrainView::kOmega]) << "grain " << k;
+        ASSERT_EQ(g.radius[k], record[GrainView::kRadius]) << "grain " << k;
+      }
+      moved += g.vx_est[k] != before.vx_est[k] ? 1 : 0;
+    }
+    EXPECT_GT(moved, g.size() / 2) << "the step should have changed the estimates";
+    EXPECT_NO_THROW(sim.recompute_forces());
   }
-  EXPECT_GT(moved, g.size() / 2) << "the step should have changed the estimates";
-  EXPECT_NO_THROW(sim.recompute_forces());
 }
 
 /// Per grain, the pair pass's near sum plus the far terms the grain pass adds, in its order.
@@ -464,7 +477,7 @@ TEST(KernelReference, SegmentSumsDoNotDependOnTheSplit) {
       std::fill(restored.near_fx.begin(), restored.near_fx.end(), 0.0);
       std::fill(restored.far_force.begin(), restored.far_force.end(), 0.0);
       restored.far_slot.clear();
-      restored.index_pairs(n);
+      restored.index_pairs(g);
       restored.sum_stored_forces(n);
       for (std::size_t k = 0; k < n; ++k) {
         ASSERT_EQ(restored.near_fx[k], whole.near_fx[k]) << "grain " << k;

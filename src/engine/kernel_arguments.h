@@ -15,6 +15,7 @@ inline PairForceInput pair_force_input(const Grains& g, const NeighborList& l) {
                     g.vy_est.data(), g.omega_est.data(), g.radius.data(),
                     l.pair_i.data(), l.pair_j.data(),    l.damping.data()};
   in.view = l.grain_view.data();
+  in.contact_distance = l.contact_distance.empty() ? nullptr : l.contact_distance.data();
   return in;
 }
 

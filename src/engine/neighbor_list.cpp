@@ -262,6 +262,7 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
                 static_cast<std::int32_t>(i));
   }
   carry_history(grains, law, by_slot);
+  set_contact_distances(grains);
   index_far(n);
   clear_force_sums(n);  // the forces are zero until the next pair pass, and so are their sums
   built_ids_.assign(grains.id.begin(), grains.id.end());
@@ -271,6 +272,19 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
   ++builds;
   std::fill(grains.skin_ux.begin(), grains.skin_ux.end(), 0.0);
   std::fill(grains.skin_uy.begin(), grains.skin_uy.end(), 0.0);
+}
+
+void NeighborList::set_contact_distances(const Grains& grains) {
+  if (friction_) {
+    contact_distance.clear();  // the frictional pair loop adds the radii it reads anyway
+    return;
+  }
+  contact_distance.resize(pairs());
+  const double* radius = grains.radius.data();
+  const auto total = static_cast<std::int64_t>(pairs());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t p = 0; p < total; ++p)
+    contact_distance[p] = radius[pair_i[p]] + radius[pair_j[p]];
 }
 
 void NeighborList::index_far(std::size_t n) {
@@ -328,11 +342,13 @@ void NeighborList::size_pair_forces() {
   ft.assign(friction_ ? total : 0, 0.0);
 }
 
-void NeighborList::index_pairs(std::size_t n) {
+void NeighborList::index_pairs(const Grains& grains) {
+  const std::size_t n = grains.size();
   row_start.assign(n + 1, 0);
   for (std::size_t p = 0; p < pairs(); ++p) ++row_start[pair_i[p] + 1];
   for (std::size_t g = 0; g < n; ++g) row_start[g + 1] += row_start[g];
   index_far(n);
+  set_contact_distances(grains);
   if (!store_pair_forces_ || fx.size() != pairs()) size_pair_forces();
   // The pairs came from elsewhere: the next build carries their history by id.
   built_ids_.clear();

@@ -62,6 +62,8 @@ class NeighborList {
   AlignedVector<std::int32_t> pair_i, pair_j;
   AlignedVector<double> damping;  ///< eta_n per pair
   AlignedVector<double> spring;   ///< tangential spring xi (frictional only)
+  /// R_i + R_j per pair (frictionless only: PairForceInput::contact_distance).
+  AlignedVector<double> contact_distance;
   /// Per pair, only when stored (stores_pair_forces): force on j from i, and the tangential
   /// force on j along t (frictional only). Otherwise empty.
   AlignedVector<double> fx, fy, ft;
@@ -80,9 +82,10 @@ class NeighborList {
   /// Per pair, where the segment sums put its j term (SegmentSums::pair_slot).
   AlignedVector<std::int32_t> pair_slot;
 
-  /// Rebuilds the derived indices (rows, far pairs) from pair_i/pair_j, e.g. after a checkpoint
-  /// load; the near sums and far records are left as they are, to be loaded or recomputed.
-  void index_pairs(std::size_t grain_count);
+  /// Rebuilds the derived indices (rows, far pairs) and the contact distances from pair_i/pair_j
+  /// and the grains, e.g. after a checkpoint load; the near sums and far records are left as they
+  /// are, to be loaded or recomputed.
+  void index_pairs(const Grains& grains);
   /// The near sums and far records from the stored per-pair forces (stores_pair_forces), bit for
   /// bit as the pair pass forms them.
   void sum_stored_forces(std::size_t grain_count);
@@ -103,6 +106,7 @@ class NeighborList {
   void search(const Grains& grains, const LeesEdwardsBox& box);
   void carry_history(const Grains& grains, const ContactParameters& law, bool by_slot);
   void collect_history(const Grains& grains);
+  void set_contact_distances(const Grains& grains);
   void index_far(std::size_t grain_count);
   void clear_force_sums(std::size_t grain_count);
   void size_pair_forces();

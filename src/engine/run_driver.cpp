@@ -545,7 +545,7 @@ void RunDriver::load_checkpoint() {
     throw InputError(path.string() + ": the checkpoint holds " + std::to_string(sim_.grains.size()) +
                      " grains, the config " + std::to_string(scene_.grain_count));
   sim_.set_parameters(scene_.simulation);  // again: the grain area comes from the loaded radii
-  sim_.list.index_pairs(sim_.grains.size());
+  sim_.list.index_pairs(sim_.grains);
   if (!sim_.list.force_sums_fit(sim_.grains.size()))
     throw InputError(path.string() +
                      ": corrupted checkpoint (its force sums do not match its neighbour list)");

@@ -32,13 +32,17 @@ PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& pa
                        bool refresh) {
   const std::size_t grain_count = grains.size();
   if (refresh) {
-    list.grain_view.resize(GrainView::kStride * grain_count);
-    const double* omega = params.friction ? grains.omega_est.data() : nullptr;
+    list.grain_view.resize(GrainView::stride(params.friction) * grain_count);
 #pragma omp parallel
     {
       const auto [lo, hi] = chunk(grain_count, omp_get_thread_num(), omp_get_num_threads());
-      store_grain_view(list.grain_view.data(), lo, hi - lo, grains.x.data(), grains.y.data(),
-                       grains.vx_est.data(), grains.vy_est.data(), omega, grains.radius.data());
+      if (params.friction)
+        store_grain_view(list.grain_view.data(), lo, hi - lo, grains.x.data(), grains.y.data(),
+                         grains.vx_est.data(), grains.vy_est.data(), grains.omega_est.data(),
+                         grains.radius.data());
+      else
+        store_grain_view(list.grain_view.data(), lo, hi - lo, grains.x.data(), grains.y.data(),
+                         grains.vx_est.data(), grains.vy_est.data());
     }
   }
   const PairForceInput in = pair_force_input(grains, list);
@@ -119,9 +123,10 @@ void Simulation::sync_velocity_estimates() {
   const std::size_t n = grains.size();
   const double* view = list.grain_view.data();
   const bool rotation = grains.rotates();
+  const std::size_t stride = GrainView::stride(params_.friction);  // as the grain pass wrote it
 #pragma omp parallel for schedule(static)
   for (std::size_t g = 0; g < n; ++g) {
-    const double* record = view + GrainView::kStride * g;
+    const double* record = view + stride * g;
     grains.vx_est[g] = record[GrainView::kVx];
     grains.vy_est[g] = record[GrainView::kVy];
     if (rotation) grains.omega_est[g] = record[GrainView::kOmega];
@@ -171,7 +176,7 @@ void Simulation::advance(const std::function<void(const Sample&)>& on_sample) {
       scale_x, scale_y, velocity_decay_time > 0 ? std::exp(-dt / velocity_decay_time) : 1.0};
   const std::size_t n = grains.size();
   // The grain pass writes the view the next pair pass reads (rewritten if a re-sort comes between).
-  list.grain_view.resize(GrainView::kStride * n);
+  list.grain_view.resize(GrainView::stride(params_.friction) * n);
   const GrainPassInput in = grain_pass_input(grains, list);
   GrainPassState s = grain_pass_state(grains, list);
   if (!params_.track_displacement_y) s.displacement_y = nullptr;
