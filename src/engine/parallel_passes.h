@@ -56,7 +56,15 @@ struct PassScratch {
 /// (the shares reset for that many); t is the thread running the run.
 template <class Work>
 void run_shares(WorkShares& shares, int threads, const Work& work) {
-#pragma omp parallel num_threads(threads) if (threads > 1)
+  if (threads == 1) {
+    // No OpenMP region at all: even a region of one thread (`if (false)`) ends in libgomp with a
+    // futex wake, a system call, which this VM's paravirtualised kernel makes dear (a few us,
+    // twice a step: 5 % of the step at N = 1,600).
+    std::size_t first = 0, last = 0;
+    while (shares.next(0, first, last)) work(0, first, last);
+    return;
+  }
+#pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
     std::size_t first = 0, last = 0;
