@@ -1,7 +1,7 @@
 // Google Benchmark suite of the engine's kernels on the LAMMPS reference scene (bench_scene.h):
 // the pair pass (frictional / frictionless, double / mixed), the neighbour build, the re-sort, the
-// grain pass (integrate) and the full step, at N = 400, 1,600 and 14,641 (and 58,000 for the full
-// step), each on 1 and 2 OpenMP threads. Counters: particle_steps/s (grains processed per second
+// grain pass (integrate) and the full step, at N = 400, 1,600, 14,641 and 58,000 (where the state
+// no longer fits in L2: the flat-cost target), each on 1 and 2 OpenMP threads. Counters: particle_steps/s (grains processed per second
 // of the measured kernel: for a step kernel this is the figure LAMMPS prints as timesteps/s x N),
 // contacts/s and pairs/s.
 //
@@ -125,7 +125,7 @@ void BM_FullStep(benchmark::State& state) {
 
 void kernel_sizes(benchmark::internal::Benchmark* b) {
   for (std::int64_t threads : {1, 2})
-    for (std::int64_t n : {400, 1600, 14641}) b->Args({n, threads});
+    for (std::int64_t n : {400, 1600, 14641, 58000}) b->Args({n, threads});
   b->ArgNames({"N", "threads"});
   b->Unit(benchmark::kMicrosecond);
   b->UseRealTime();

@@ -168,9 +168,9 @@ std::map<std::string, double> summary_without_timing(const std::filesystem::path
   return m;
 }
 
-TEST(Cli, RestartIsBitIdentical) {
-  const auto dir = fresh_directory("restart");
-  write_text(dir / "scene.toml", kTinyScene);
+void check_restart_is_bit_identical(const std::string& directory, const std::string& scene_text) {
+  const auto dir = fresh_directory(directory);
+  write_text(dir / "scene.toml", scene_text);
   const std::string scene = "'" + (dir / "scene.toml").string() + "'";
   auto r = shearcell(
       "run " + scene + " --out '" + (dir / "straight").string() + "' --quiet --threads 1", dir);
@@ -206,6 +206,17 @@ TEST(Cli, RestartIsBitIdentical) {
     EXPECT_TRUE(values == b.at(name)) << name << " differs after a restart";
   }
   EXPECT_GT(a.size(), 20u);
+}
+
+TEST(Cli, RestartIsBitIdentical) {
+  check_restart_is_bit_identical("restart", kTinyScene);
+}
+
+// A frictionless list carries each pair's contact distance, which a checkpoint does not hold: the
+// load derives it again (NeighborList::index_pairs).
+TEST(Cli, FrictionlessRestartIsBitIdentical) {
+  check_restart_is_bit_identical("restart_frictionless",
+                                 std::string("[contact]\nfriction = 0.0\n") + kTinyScene);
 }
 
 // Under the normal-stress servo the contact virial feeds back into H, so this needs the
