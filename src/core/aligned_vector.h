@@ -2,7 +2,9 @@
 // Structure-of-arrays storage: every per-grain or per-pair quantity lives in its own contiguous,
 // 64-byte aligned array, so a kernel streams exactly the fields it reads and SIMD loads never split
 // a cache line.
+#include <atomic>
 #include <cstddef>
+#include <cstdint>
 #include <new>
 #include <vector>
 
@@ -24,26 +26,39 @@ struct AlignedAllocator {
   AlignedAllocator(const AlignedAllocator<U, Alignment>&) noexcept {}
   /// Arrays from kHugeFrom bytes on are placed on whole 2 MB pages and offered to the kernel's
   /// transparent huge pages: from N of a few 10,000 the step's arrays span more 4 kB pages than
-  /// the TLB holds, and the pair pass reads the grain view at random (measured at N = 58,000: 1-5 %
-  /// off the step). At most 2 MB of padding per array, on arrays of a quarter of that or more.
+  /// the TLB holds, and the pair pass reads the grain view at random. Each such array starts at its
+  /// own offset into its first page (a multiple of 33 cache lines, cycling over 64): arrays that
+  /// all started on a 2 MB boundary would put element g of every stream a pass reads into the
+  /// same L1 and L2 set, more streams than the sets have ways.
   static constexpr std::size_t kHugePage = std::size_t{2} << 20;
   static constexpr std::size_t kHugeFrom = std::size_t{256} << 10;
+  static constexpr std::size_t kStagger = 33 * 64;
   static bool on_huge_pages(std::size_t n) { return n * sizeof(T) >= kHugeFrom; }
-  static std::size_t huge_bytes(std::size_t n) {
-    return (n * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage;
+  static std::size_t next_offset() {
+    static std::atomic<std::size_t> count{0};
+    return count.fetch_add(1, std::memory_order_relaxed) % 64 * kStagger;
   }
   T* allocate(std::size_t n) {
     if (on_huge_pages(n)) {
-      void* p = ::operator new(huge_bytes(n), std::align_val_t{kHugePage});
+      const std::size_t offset = next_offset();
+      const std::size_t bytes = (offset + n * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage;
+      char* base = static_cast<char*>(::operator new(bytes, std::align_val_t{kHugePage}));
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
-      madvise(p, huge_bytes(n), MADV_HUGEPAGE);  // advice only: failure changes nothing
+      madvise(base, bytes, MADV_HUGEPAGE);  // advice only: failure changes nothing
 #endif
-      return static_cast<T*>(p);
+      return reinterpret_cast<T*>(base + offset);
     }
     return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{Alignment}));
   }
   void deallocate(T* p, std::size_t n) noexcept {
-    ::operator delete(p, std::align_val_t{on_huge_pages(n) ? kHugePage : Alignment});
+    if (on_huge_pages(n)) {
+      // The offset is below one page, so the page start is the allocation.
+      const auto at = reinterpret_cast<std::uintptr_t>(p);
+      ::operator delete(reinterpret_cast<void*>(at & ~(kHugePage - 1)),
+                        std::align_val_t{kHugePage});
+      return;
+    }
+    ::operator delete(p, std::align_val_t{Alignment});
   }
   template <class U>
   bool operator==(const AlignedAllocator<U, Alignment>&) const noexcept {
