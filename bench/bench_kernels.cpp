@@ -1,9 +1,9 @@
 // Google Benchmark suite of the engine's kernels on the LAMMPS reference scene (bench_scene.h):
 // the pair pass (frictional / frictionless, double / mixed), the neighbour build, the re-sort, the
 // grain pass (integrate) and the full step, at N = 400, 1,600, 14,641 and 58,000 (where the state
-// no longer fits in L2: the flat-cost target), each on 1 and 2 OpenMP threads. Counters: particle_steps/s (grains processed per second
-// of the measured kernel: for a step kernel this is the figure LAMMPS prints as timesteps/s x N),
-// contacts/s and pairs/s.
+// no longer fits in L2: the flat-cost target), each on 1 and 2 OpenMP threads. Counters:
+// particle_steps/s (grains processed per second of the measured kernel: for a step kernel this is
+// the figure LAMMPS prints as timesteps/s x N), contacts/s and pairs/s.
 //
 //   bench_kernels --benchmark_format=json --benchmark_filter=FullStep
 #include <benchmark/benchmark.h>

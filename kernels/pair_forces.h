@@ -193,8 +193,8 @@ inline void load_view(const double* __restrict view, const std::int32_t* __restr
       for (int f = 0; f < kFields; ++f) _mm512_store_pd(field[f] + k, columns[f]);
     }
   } else {
-    // Records of 4 doubles, two per register: p[m] = (record 2m' | record 2m' + 2) pairs the
-    // grains so that the unpacks and lane picks below leave each field in grain order.
+    // Records of 4 doubles, two per register, paired as (grain 0 | 2), (1 | 3), (4 | 6), (5 | 7)
+    // of the 8, so that the unpacks and lane picks below leave each field in grain order.
     auto pair_rows = [&](std::size_t k, int a, int b) {
       return join_halves(_mm256_load_pd(view + kStride * idx[k + a]),
                          _mm256_load_pd(view + kStride * idx[k + b]));
@@ -215,6 +215,15 @@ inline void load_view(const double* __restrict view, const std::int32_t* __restr
   for (std::size_t k = 0; k < n; ++k)
     for (int f = 0; f < kFields; ++f) field[f][k] = view[kStride * idx[k] + f];
 #endif
+}
+
+/// The fields both records share (x, y, vx, vy), of grain g, to its record r.
+inline void store_motion(double* __restrict r, std::size_t g, const double* x, const double* y,
+                         const double* vx, const double* vy) {
+  r[GrainView::kX] = x[g];
+  r[GrainView::kY] = y[g];
+  r[GrainView::kVx] = vx[g];
+  r[GrainView::kVy] = vy[g];
 }
 
 }  // namespace detail
@@ -245,10 +254,7 @@ inline void store_grain_view(double* __restrict view, std::size_t first, std::si
   for (; k < count; ++k) {
     const std::size_t g = first + k;
     double* r = view + kStride * g;
-    r[GrainView::kX] = x[g];
-    r[GrainView::kY] = y[g];
-    r[GrainView::kVx] = vx[g];
-    r[GrainView::kVy] = vy[g];
+    detail::store_motion(r, g, x, y, vx, vy);
     r[GrainView::kOmega] = omega[g];
     r[GrainView::kRadius] = radius[g];
     r[6] = r[7] = 0.0;
@@ -286,11 +292,7 @@ inline void store_grain_view(double* __restrict view, std::size_t first, std::si
 #endif
   for (; k < count; ++k) {
     const std::size_t g = first + k;
-    double* r = view + kStride * g;
-    r[GrainView::kX] = x[g];
-    r[GrainView::kY] = y[g];
-    r[GrainView::kVx] = vx[g];
-    r[GrainView::kVy] = vy[g];
+    detail::store_motion(view + kStride * g, g, x, y, vx, vy);
   }
 }
 

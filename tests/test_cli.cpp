@@ -209,14 +209,14 @@ void check_restart_is_bit_identical(const std::string& directory, const std::str
 }
 
 TEST(Cli, RestartIsBitIdentical) {
-  check_restart_is_bit_identical("restart", kTinyScene);
+  ASSERT_NO_FATAL_FAILURE(check_restart_is_bit_identical("restart", kTinyScene));
 }
 
 // A frictionless list carries each pair's contact distance, which a checkpoint does not hold: the
 // load derives it again (NeighborList::index_pairs).
 TEST(Cli, FrictionlessRestartIsBitIdentical) {
-  check_restart_is_bit_identical("restart_frictionless",
-                                 std::string("[contact]\nfriction = 0.0\n") + kTinyScene);
+  ASSERT_NO_FATAL_FAILURE(check_restart_is_bit_identical(
+      "restart_frictionless", std::string("[contact]\nfriction = 0.0\n") + kTinyScene));
 }
 
 // Under the normal-stress servo the contact virial feeds back into H, so this needs the

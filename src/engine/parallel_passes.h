@@ -58,8 +58,8 @@ template <class Work>
 void run_shares(WorkShares& shares, int threads, const Work& work) {
   if (threads == 1) {
     // No OpenMP region at all: even a region of one thread (`if (false)`) ends in libgomp with a
-    // futex wake, a system call, which this VM's paravirtualised kernel makes dear (a few us,
-    // twice a step: 5 % of the step at N = 1,600).
+    // futex wake, a system call, which this VM's paravirtualised kernel makes dear (1.1 us each,
+    // twice a step: 5-10 % of the step at N = 1,600).
     std::size_t first = 0, last = 0;
     while (shares.next(0, first, last)) work(0, first, last);
     return;
