@@ -10,6 +10,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <type_traits>
 #include <utility>
@@ -19,6 +20,7 @@
 #include "kernels/pair_forces.h"
 #include "src/engine/kernel_arguments.h"
 #include "src/engine/parallel_passes.h"
+#include "src/engine/thread_team.h"
 
 namespace shearcell::bench {
 namespace {
@@ -122,6 +124,28 @@ void BM_FullStep(benchmark::State& state) {
       static_cast<double>(state.iterations()) /
       static_cast<double>(std::max<std::int64_t>(1, sim.list.builds - builds));
 }
+
+// What starting the threads on a pass costs, with an empty job: the step's ThreadTeam against an
+// OpenMP region of the same threads (what the passes ran on before; thread_team.h).
+void BM_LaunchTeam(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  ThreadTeam& team = ThreadTeam::shared();
+  std::atomic<int> ran{0};
+  for (auto _ : state) team.run(threads, [&](int) { ran.fetch_add(1, std::memory_order_relaxed); });
+  benchmark::DoNotOptimize(ran.load());
+}
+void BM_LaunchOpenMP(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  ThreadTeam::shared().park();  // its workers would take the cores from libgomp's
+  std::atomic<int> ran{0};
+  for (auto _ : state) {
+#pragma omp parallel num_threads(threads)
+    ran.fetch_add(1, std::memory_order_relaxed);
+  }
+  benchmark::DoNotOptimize(ran.load());
+}
+BENCHMARK(BM_LaunchTeam)->Name("Launch/Team")->Arg(2)->ArgName("threads")->UseRealTime();
+BENCHMARK(BM_LaunchOpenMP)->Name("Launch/OpenMP")->Arg(2)->ArgName("threads")->UseRealTime();
 
 void kernel_sizes(benchmark::internal::Benchmark* b) {
   for (std::int64_t threads : {1, 2})

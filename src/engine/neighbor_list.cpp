@@ -9,6 +9,7 @@
 
 #include "kernels/pair_forces.h"
 #include "src/core/errors.h"
+#include "src/engine/thread_team.h"
 
 namespace shearcell {
 namespace {
@@ -83,20 +84,19 @@ void NeighborList::sort_along_curve(Grains& grains) {
   const std::vector<AlignedVector<double>*> arrays = grains.real_arrays();
   permute_scratch_.resize(n);
   permute_id_scratch_.resize(n);
-#pragma omp parallel
-  {
-    for (AlignedVector<double>* a : arrays) {
-      if (a->empty()) continue;
-#pragma omp for schedule(static)
-      for (std::size_t k = 0; k < n; ++k) permute_scratch_[k] = (*a)[old_slot_[k]];
-#pragma omp single
-      a->swap(permute_scratch_);
-    }
-#pragma omp for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) permute_id_scratch_[k] = grains.id[old_slot_[k]];
-#pragma omp single
-    grains.id.swap(permute_id_scratch_);
+  ThreadTeam& team = ThreadTeam::shared();
+  const int threads = omp_get_max_threads();
+  for (AlignedVector<double>* a : arrays) {
+    if (a->empty()) continue;
+    team.run_split(threads, n, [&](int, std::size_t lo, std::size_t hi) {
+      for (std::size_t k = lo; k < hi; ++k) permute_scratch_[k] = (*a)[old_slot_[k]];
+    });
+    a->swap(permute_scratch_);
   }
+  team.run_split(threads, n, [&](int, std::size_t lo, std::size_t hi) {
+    for (std::size_t k = lo; k < hi; ++k) permute_id_scratch_[k] = grains.id[old_slot_[k]];
+  });
+  grains.id.swap(permute_id_scratch_);
 }
 
 void NeighborList::search(const Grains& grains, const LeesEdwardsBox& box) {
@@ -108,15 +108,9 @@ void NeighborList::search(const Grains& grains, const LeesEdwardsBox& box) {
   const double* x = grains.x.data();
   const double* y = grains.y.data();
   const double* radius = grains.radius.data();
-#pragma omp parallel num_threads(threads)
-  {
-    // Split over the team actually granted (fewer threads than asked, e.g. when nested), and
-    // record it: build() concatenates the parts in the same split.
-    const int team = omp_get_num_threads();
-#pragma omp single
-    search_parts_ = team;
-    const int t = omp_get_thread_num();
-    const auto [lo, hi] = share(n, t, team);
+  // build() concatenates the parts in the same split.
+  search_parts_ = threads;
+  ThreadTeam::shared().run_split(threads, n, [&](int t, std::size_t lo, std::size_t hi) {
     AlignedVector<std::int32_t>& out = thread_pairs_[t].partner;
     std::size_t count = 0;
     for (std::size_t i = lo; i < hi; ++i) {
@@ -143,7 +137,7 @@ void NeighborList::search(const Grains& grains, const LeesEdwardsBox& box) {
       });
       row_count_[i + 1] = static_cast<std::int64_t>(count - before);
     }
-  }
+  });
 }
 
 void NeighborList::collect_history(const Grains& grains) {
@@ -179,32 +173,34 @@ void NeighborList::carry_history(const Grains& grains, const ContactParameters& 
   const bool old_dampings = by_slot && old_damping_.size() == old_pair_j_.size() &&
                             damping_ratio_ == law.damping_ratio &&
                             damping_stiffness_ == law.normal_stiffness;
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::int64_t p = row_start[i]; p < row_start[i + 1]; ++p) {
-      const std::int32_t j = pair_j[p];
-      double carried_spring = 0.0, carried_damping = -1.0;
-      if (by_slot) {
-        const std::int32_t oi = permuted ? old_slot_[i] : static_cast<std::int32_t>(i);
-        const std::int32_t oj = permuted ? old_slot_[j] : j;
-        const std::int32_t a = std::min(oi, oj), b = std::max(oi, oj);
-        for (std::int64_t q = old_row_start_[a]; q < old_row_start_[a + 1]; ++q) {
-          if (old_pair_j_[q] != b) continue;
-          if (friction && old_springs) carried_spring = old_spring_[q];
-          if (old_dampings) carried_damping = old_damping_[q];
-          break;
+  const auto carry_rows = [&](int, std::size_t lo, std::size_t hi) {
+    for (std::size_t i = lo; i < hi; ++i) {
+      for (std::int64_t p = row_start[i]; p < row_start[i + 1]; ++p) {
+        const std::int32_t j = pair_j[p];
+        double carried_spring = 0.0, carried_damping = -1.0;
+        if (by_slot) {
+          const std::int32_t oi = permuted ? old_slot_[i] : static_cast<std::int32_t>(i);
+          const std::int32_t oj = permuted ? old_slot_[j] : j;
+          const std::int32_t a = std::min(oi, oj), b = std::max(oi, oj);
+          for (std::int64_t q = old_row_start_[a]; q < old_row_start_[a + 1]; ++q) {
+            if (old_pair_j_[q] != b) continue;
+            if (friction && old_springs) carried_spring = old_spring_[q];
+            if (old_dampings) carried_damping = old_damping_[q];
+            break;
+          }
+        } else if (friction) {
+          const std::int64_t id_i = grains.id[i], id_j = grains.id[j];
+          for (std::int64_t h = history_start_[id_i]; h < history_start_[id_i + 1]; ++h)
+            if (history_other_[h] == id_j) carried_spring = history_spring_[h];
         }
-      } else if (friction) {
-        const std::int64_t id_i = grains.id[i], id_j = grains.id[j];
-        for (std::int64_t h = history_start_[id_i]; h < history_start_[id_i + 1]; ++h)
-          if (history_other_[h] == id_j) carried_spring = history_spring_[h];
+        if (friction) spring[p] = carried_spring;
+        damping[p] = carried_damping >= 0.0 ? carried_damping
+                                            : pair_damping(law.damping_ratio, law.normal_stiffness,
+                                                           grains.mass[i], grains.mass[j]);
       }
-      if (friction) spring[p] = carried_spring;
-      damping[p] = carried_damping >= 0.0 ? carried_damping
-                                          : pair_damping(law.damping_ratio, law.normal_stiffness,
-                                                         grains.mass[i], grains.mass[j]);
     }
-  }
+  };
+  ThreadTeam::shared().run_split(omp_get_max_threads(), n, carry_rows);
   damping_ratio_ = law.damping_ratio;
   damping_stiffness_ = law.normal_stiffness;
 }
@@ -250,8 +246,7 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
     spring.clear();
   size_pair_forces();
   const int parts = search_parts_;
-#pragma omp parallel for schedule(static)
-  for (int t = 0; t < parts; ++t) {
+  ThreadTeam::shared().run(parts, [&](int t) {
     // Each part's rows are one run of the list, starting at its first grain's row.
     const auto [lo, hi] = share(n, t, parts);
     const AlignedVector<std::int32_t>& found = thread_pairs_[t].partner;
@@ -260,7 +255,7 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
     for (std::size_t i = lo; i < hi; ++i)
       std::fill(pair_i.begin() + row_start[i], pair_i.begin() + row_start[i + 1],
                 static_cast<std::int32_t>(i));
-  }
+  });
   carry_history(grains, law, by_slot);
   set_contact_distances(grains);
   index_far(n);
@@ -281,10 +276,11 @@ void NeighborList::set_contact_distances(const Grains& grains) {
   }
   contact_distance.resize(pairs());
   const double* radius = grains.radius.data();
-  const auto total = static_cast<std::int64_t>(pairs());
-#pragma omp parallel for schedule(static)
-  for (std::int64_t p = 0; p < total; ++p)
-    contact_distance[p] = radius[pair_i[p]] + radius[pair_j[p]];
+  ThreadTeam::shared().run_split(omp_get_max_threads(), pairs(),
+                                 [&](int, std::size_t first, std::size_t last) {
+                                   for (std::size_t p = first; p < last; ++p)
+                                     contact_distance[p] = radius[pair_i[p]] + radius[pair_j[p]];
+                                 });
 }
 
 void NeighborList::index_far(std::size_t n) {

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "src/engine/snapshot_schedule.h"
+#include "src/engine/thread_team.h"
 
 namespace shearcell {
 namespace {
@@ -85,6 +86,7 @@ void OnlineAnalysis::after_step(const Simulation& sim) {
     dy_.resize(g.size());
     for (std::size_t k = 0; k < g.size(); ++k) dy_[static_cast<std::size_t>(g.id[k])] = g.displacement_y[k];
     const double interval = msd_->options().sample_interval;
+    ThreadTeam::shared().park();  // the analyses run OpenMP regions (thread_team.h)
     msd_->add_sample(static_cast<double>(since / scene_.msd_steps) * interval, dy_);
   }
   if (!vortices_) return;
@@ -95,6 +97,7 @@ void OnlineAnalysis::after_step(const Simulation& sim) {
          sim.strain >= start_strain_ + snapshot_strains_[next_snapshot_]) {
     if (!gathered) gather_by_id(sim);
     gathered = true;
+    ThreadTeam::shared().park();
     vortices_->add(x_, y_, vx_, vy_, sim.box);
     ++next_snapshot_;
   }

@@ -1,7 +1,8 @@
 #pragma once
-// The two passes of a step run over the OpenMP team: the pair pass by force segment and the grain
-// pass by grain block, both as work units shared out by WorkShares. The step (simulation.cpp), the
-// benchmarks and the kernel tests call these same functions.
+// The two passes of a step run over the step's thread team (thread_team.h; as many threads as
+// OpenMP is set to use): the pair pass by force segment and the grain pass by grain block, both
+// as work units shared out by WorkShares. The step (simulation.cpp), the benchmarks and the
+// kernel tests call these same functions.
 //
 // Every result is independent of the thread count and of which thread ran which unit: the pair
 // forces and the per-grain sums have one writer and a fixed order (pair_forces.h), and the
@@ -18,6 +19,7 @@
 #include "kernels/integrate.h"
 #include "kernels/pair_forces.h"
 #include "src/core/aligned_vector.h"
+#include "src/engine/thread_team.h"
 #include "src/engine/work_shares.h"
 
 namespace shearcell {
@@ -53,23 +55,14 @@ struct PassScratch {
 };
 
 /// Runs work(t, first, last) over every run of units the shares hand out, on `threads` threads
-/// (the shares reset for that many); t is the thread running the run.
+/// of the step's ThreadTeam (the shares reset for that many); t is the thread running the run.
 template <class Work>
 void run_shares(WorkShares& shares, int threads, const Work& work) {
-  if (threads == 1) {
-    // No OpenMP region at all: even a region of one thread (`if (false)`) ends in libgomp with a
-    // futex wake, a system call, which this VM's paravirtualised kernel makes dear (1.1 us each,
-    // twice a step: 5-10 % of the step at N = 1,600).
-    std::size_t first = 0, last = 0;
-    while (shares.next(0, first, last)) work(0, first, last);
-    return;
-  }
-#pragma omp parallel num_threads(threads)
-  {
-    const int t = omp_get_thread_num();
+  // One thread runs the work directly: no team, and no system call.
+  ThreadTeam::shared().run(threads, [&](int t) {
     std::size_t first = 0, last = 0;
     while (shares.next(t, first, last)) work(t, first, last);
-  }
+  });
 }
 
 /// Grains per work unit of the grain pass: one block of integrate_grains (a multiple of 16, so

@@ -33,9 +33,9 @@ PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& pa
   const std::size_t grain_count = grains.size();
   if (refresh) {
     list.grain_view.resize(GrainView::stride(params.friction) * grain_count);
-#pragma omp parallel
-    {
-      const auto [lo, hi] = chunk(grain_count, omp_get_thread_num(), omp_get_num_threads());
+    const int threads = omp_get_max_threads();
+    ThreadTeam::shared().run(threads, [&](int t) {
+      const auto [lo, hi] = chunk(grain_count, t, threads);
       if (params.friction)
         store_grain_view(list.grain_view.data(), lo, hi - lo, grains.x.data(), grains.y.data(),
                          grains.vx_est.data(), grains.vy_est.data(), grains.omega_est.data(),
@@ -43,7 +43,7 @@ PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& pa
       else
         store_grain_view(list.grain_view.data(), lo, hi - lo, grains.x.data(), grains.y.data(),
                          grains.vx_est.data(), grains.vy_est.data());
-    }
+    });
   }
   const PairForceInput in = pair_force_input(grains, list);
   const PairForceOutput out = pair_force_output(list);
@@ -124,13 +124,15 @@ void Simulation::sync_velocity_estimates() {
   const double* view = list.grain_view.data();
   const bool rotation = grains.rotates();
   const std::size_t stride = GrainView::stride(params_.friction);  // as the grain pass wrote it
-#pragma omp parallel for schedule(static)
-  for (std::size_t g = 0; g < n; ++g) {
-    const double* record = view + stride * g;
-    grains.vx_est[g] = record[GrainView::kVx];
-    grains.vy_est[g] = record[GrainView::kVy];
-    if (rotation) grains.omega_est[g] = record[GrainView::kOmega];
-  }
+  const auto copy = [&](int, std::size_t lo, std::size_t hi) {
+    for (std::size_t g = lo; g < hi; ++g) {
+      const double* record = view + stride * g;
+      grains.vx_est[g] = record[GrainView::kVx];
+      grains.vy_est[g] = record[GrainView::kVy];
+      if (rotation) grains.omega_est[g] = record[GrainView::kOmega];
+    }
+  };
+  ThreadTeam::shared().run_split(omp_get_max_threads(), n, copy);
   estimates_in_view_ = false;
 }
 
