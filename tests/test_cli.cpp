@@ -241,7 +241,7 @@ snapshots = 2
 fit_from = 0.02
 )");
   const std::string scene = "'" + (dir / "scene.toml").string() + "'";
-  for (int threads : {1, 2, 3}) {
+  for (int threads : {1, 2, 3, 0}) {
     const auto r =
         shearcell("run " + scene + " --out '" + (dir / std::to_string(threads)).string() +
                       "' --quiet --threads " + std::to_string(threads),
@@ -250,8 +250,13 @@ fit_from = 0.02
   }
   const auto one = run_contents(dir / "1" / "run.h5");
   ASSERT_GT(one.at("frame0/x").size(), 3 * kForceSegment) << "the scene must span several segments";
+  // Threads asked for are threads used; "every core" gives a scene this small one thread (at most
+  // one per 1,500 grains).
+  EXPECT_EQ(io::SummaryJson::read_numbers(dir / "3" / "summary.json").at("threads"), 3);
+  ASSERT_LT(one.at("frame0/x").size(), 1500u);
+  EXPECT_EQ(io::SummaryJson::read_numbers(dir / "0" / "summary.json").at("threads"), 1);
   const auto s1 = summary_without_timing(dir / "1" / "summary.json");
-  for (const char* threads : {"2", "3"}) {
+  for (const char* threads : {"2", "3", "0"}) {
     const auto other = run_contents(dir / threads / "run.h5");
     ASSERT_EQ(one.size(), other.size());
     for (const auto& [name, values] : one)

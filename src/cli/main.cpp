@@ -34,7 +34,7 @@ int run_main(int argc, char** argv) {
   run->add_option("config", config_path, "scene config (TOML)")->required();
   run->add_option("--out", out_dir, "output directory (default: out/<config name>)");
   run->add_option("--set", overrides, "override a config key: SECTION.KEY=VALUE (repeatable)");
-  run->add_option("--threads", threads, "threads (overrides run.threads; 0: every core, at most one per 2,000 grains)")
+  run->add_option("--threads", threads, "threads (overrides run.threads; 0: every core, at most one per 1,500 grains)")
       ->check(CLI::Range(0, 1024));
   run->add_flag("--resume", resume, "continue the run checkpointed in the output directory");
   run->add_flag("--quiet", quiet, "no progress on stderr");

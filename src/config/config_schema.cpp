@@ -112,7 +112,7 @@ std::vector<KeySpec> make_keys() {
       integer(SHEARCELL_KEY(run, seed), at_least(0), "seed",
               "seed of every random choice (placement, sizes, snapshot times)"),
       integer(SHEARCELL_KEY(run, threads), between(0, 1024), "threads",
-              "threads; 0 uses every core, at most one per 2,000 grains"),
+              "threads; 0 uses every core, at most one per 1,500 grains"),
       choice(SHEARCELL_KEY(run, precision), {"double", "mixed"},
              "\"double\", or \"mixed\" (double positions, float force arithmetic)"),
 

@@ -46,7 +46,7 @@ struct RunConfig {
   double measure_strain = 25.0;
   double timestep = 0.02;           ///< dt as a fraction of the shortest contact duration
   std::int64_t seed = 1;
-  std::int64_t threads = 0;         ///< 0: every core, at most one per 2,000 grains
+  std::int64_t threads = 0;         ///< 0: every core, at most one per 1,500 grains
   std::string precision = "double"; ///< "double" or "mixed" (double positions, float force arithmetic)
 };
 

@@ -103,11 +103,12 @@ class RunDriver {
     const SceneConfig& c = scene_.config;
     int threads = options.threads > 0 ? options.threads : static_cast<int>(c.run.threads);
     if (threads == 0) {
-      // "Every core", but no more than one thread per 2,000 grains: below that a second thread
-      // costs more than it saves, as the cores trade the grains at the shares' edges (on the
-      // machine of docs/performance.md two threads against one: 1.39x slower at N = 1,600,
-      // 1.15x slower at 2,500, even at 3,600, 1.18x faster at 6,400).
-      threads = static_cast<int>(std::clamp<std::int64_t>(scene_.grain_count / 2000, 1, omp_get_num_procs()));
+      // "Every core", but no more than one thread per 1,500 grains: below that a second thread
+      // can cost more than it saves, as the cores trade the grains at the shares' edges. On the
+      // machine of docs/performance.md, full step, two threads against one: in a busy hour 1.39x
+      // slower at N = 1,600, 1.15x slower at 2,500, even at 3,600, 1.18x faster at 6,400; in a
+      // quiet one 1.66x faster at 1,600; whole runs of 3,619 grains +20 % (medians).
+      threads = static_cast<int>(std::clamp<std::int64_t>(scene_.grain_count / 1500, 1, omp_get_num_procs()));
     }
     omp_set_num_threads(threads);
     threads_ = omp_get_max_threads();
