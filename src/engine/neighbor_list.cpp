@@ -108,9 +108,9 @@ void NeighborList::search(const Grains& grains, const LeesEdwardsBox& box) {
   const double* x = grains.x.data();
   const double* y = grains.y.data();
   const double* radius = grains.radius.data();
-  // build() concatenates the parts in the same split.
   search_parts_ = threads;
-  ThreadTeam::shared().run_split(threads, n, [&](int t, std::size_t lo, std::size_t hi) {
+  ThreadTeam::shared().run(threads, [&](int t) {
+    const auto [lo, hi] = share(n, t, threads);  // build() concatenates the parts by share() too
     AlignedVector<std::int32_t>& out = thread_pairs_[t].partner;
     std::size_t count = 0;
     for (std::size_t i = lo; i < hi; ++i) {
@@ -276,11 +276,11 @@ void NeighborList::set_contact_distances(const Grains& grains) {
   }
   contact_distance.resize(pairs());
   const double* radius = grains.radius.data();
-  ThreadTeam::shared().run_split(omp_get_max_threads(), pairs(),
-                                 [&](int, std::size_t first, std::size_t last) {
-                                   for (std::size_t p = first; p < last; ++p)
-                                     contact_distance[p] = radius[pair_i[p]] + radius[pair_j[p]];
-                                 });
+  const auto sum_radii = [&](int, std::size_t first, std::size_t last) {
+    for (std::size_t p = first; p < last; ++p)
+      contact_distance[p] = radius[pair_i[p]] + radius[pair_j[p]];
+  };
+  ThreadTeam::shared().run_split(omp_get_max_threads(), pairs(), sum_radii);
 }
 
 void NeighborList::index_far(std::size_t n) {
