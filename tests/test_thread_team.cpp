@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <set>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -89,6 +90,20 @@ TEST(ThreadTeam, ANestedRunRunsOnTheCallingThread) {
   for (std::size_t k = 0; k < inner.size(); ++k) EXPECT_EQ(inner[k].load(), 1) << k;
   EXPECT_EQ(elsewhere.load(), 0);
   EXPECT_EQ(team.workers(), 1);  // the nested runs did not resize the team under its own job
+}
+
+TEST(ThreadTeam, AnExceptionFromTheCallersIndexLeavesOnceTheOthersAreDone) {
+  ThreadTeam team;
+  std::vector<int> written(3, 0);
+  EXPECT_THROW(team.run(3,
+                        [&](int t) {
+                          if (t == 0) throw std::runtime_error("index 0");
+                          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+                          written[static_cast<std::size_t>(t)] = 1;
+                        }),
+               std::runtime_error);
+  EXPECT_EQ(written, (std::vector<int>{0, 1, 1}));
+  ASSERT_NO_FATAL_FAILURE(expect_each_index_once(team, 3));  // and the team takes the next job
 }
 
 TEST(ThreadTeam, CallersRacingForTheTeamAllGetTheirJobsDone) {

@@ -47,11 +47,19 @@ bool ThreadTeam::try_launch(int threads, Invoke invoke, const void* job) {
   // sleep sees the new epoch, or this sees it counted and wakes it.
   epoch_.fetch_add(1, std::memory_order_seq_cst);
   if (sleepers_.load(std::memory_order_seq_cst) > 0) epoch_.notify_all();
+  // Also when index 0 throws: the workers run their parts on the caller's frame, which the
+  // exception must not leave before they are done.
+  struct Finish {
+    ThreadTeam& team;
+    ~Finish() {
+      in_job = false;
+      team.wait_for_workers();
+      team.busy_.store(false, std::memory_order_release);
+    }
+  };
+  const Finish finish{*this};
   in_job = true;
   invoke(job, 0);
-  in_job = false;
-  wait_for_workers();
-  busy_.store(false, std::memory_order_release);
   return true;
 }
 

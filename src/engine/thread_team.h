@@ -37,7 +37,8 @@ class ThreadTeam {
   /// the caller, the others on the workers, concurrently (the team grows or shrinks to
   /// threads - 1 workers first). When the team cannot take the job, the calls run on the caller
   /// one after another in order of t: one thread; a call from inside a job; a call while another
-  /// caller's job runs. Jobs must not throw.
+  /// caller's job runs. An exception from index 0 leaves run() once the other indices are done;
+  /// one from another index ends the process (std::terminate), as from an OpenMP region.
   template <class Job>
   void run(int threads, const Job& job) {
     auto invoke = [](const void* context, int t) { (*static_cast<const Job*>(context))(t); };
