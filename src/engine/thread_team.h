@@ -82,11 +82,12 @@ class ThreadTeam {
   std::uint32_t await_epoch(std::uint32_t seen);
 
   std::vector<std::thread> workers_;
-  // The job of the current epoch: written by the caller before it bumps the epoch.
+  // The epoch and the job it posts (written by the caller before it bumps the epoch) share one
+  // cache line: a worker that sees the new epoch has the job with it, one transfer and not two.
+  alignas(64) std::atomic<std::uint32_t> epoch_{0};
+  bool quit_ = false;
   Invoke invoke_ = nullptr;
   const void* job_ = nullptr;
-  bool quit_ = false;
-  alignas(64) std::atomic<std::uint32_t> epoch_{0};
   alignas(64) std::atomic<int> remaining_{0};  ///< workers still in the current job
   alignas(64) std::atomic<int> sleepers_{0};
   std::atomic<bool> parked_{false};
