@@ -12,16 +12,6 @@
 #include "src/engine/thread_team.h"
 
 namespace shearcell {
-namespace {
-
-/// Thread t's share of [0, n): a static split, so the list does not depend on which thread found
-/// which pair (rows are concatenated in grain order).
-std::pair<std::size_t, std::size_t> share(std::size_t n, int t, int threads) {
-  return {n * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads),
-          n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(threads)};
-}
-
-}  // namespace
 
 bool NeighborList::needs_rebuild(double max_skin_displacement_sq) const {
   const double u_max = std::sqrt(max_skin_displacement_sq);
@@ -110,7 +100,9 @@ void NeighborList::search(const Grains& grains, const LeesEdwardsBox& box) {
   const double* radius = grains.radius.data();
   search_parts_ = threads;
   ThreadTeam::shared().run(threads, [&](int t) {
-    const auto [lo, hi] = share(n, t, threads);  // build() concatenates the parts by share() too
+    // A static split, so the list does not depend on which thread found which pair: build()
+    // concatenates the parts, in grain order, by the same shares.
+    const auto [lo, hi] = ThreadTeam::share(n, t, threads);
     AlignedVector<std::int32_t>& out = thread_pairs_[t].partner;
     std::size_t count = 0;
     for (std::size_t i = lo; i < hi; ++i) {
@@ -248,7 +240,7 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
   const int parts = search_parts_;
   ThreadTeam::shared().run(parts, [&](int t) {
     // Each part's rows are one run of the list, starting at its first grain's row.
-    const auto [lo, hi] = share(n, t, parts);
+    const auto [lo, hi] = ThreadTeam::share(n, t, parts);
     const AlignedVector<std::int32_t>& found = thread_pairs_[t].partner;
     const std::int64_t first = row_start[lo];
     std::copy(found.begin(), found.begin() + (row_start[hi] - first), pair_j.begin() + first);

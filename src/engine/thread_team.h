@@ -6,7 +6,7 @@
 // region of two threads costs 3.3-3.6 us (the master's futex wake, a system call at 1.1 us on
 // this paravirtualised VM, then the worker's start and the closing barrier, which wakes again),
 // and a step opens two: 7 us, 20-40 % of a two-thread step at N = 1,600 and 4 % at 14,641. Here
-// a launch is one cache-line handoff each way (0.6 us in a stand-alone loop, 1.1-1.2 us in the
+// a launch is one cache-line handoff each way (0.6 us in a stand-alone loop, 0.9-1.0 us in the
 // Launch/Team benchmark): the workers spin on an epoch counter between jobs and make no system
 // call while they do.
 //
@@ -21,6 +21,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace shearcell {
@@ -48,15 +49,20 @@ class ThreadTeam {
       for (int t = 0; t < threads; ++t) job(t);
   }
 
-  /// Splits [0, n) into `threads` contiguous shares, in order, and runs body(t, first, last) for
-  /// each as run() does.
+  /// Share t of [0, n) cut into `threads` contiguous shares, in order: [first, last).
+  static std::pair<std::size_t, std::size_t> share(std::size_t n, int t, int threads) {
+    const auto cut = [&](int k) {
+      return n * static_cast<std::size_t>(k) / static_cast<std::size_t>(threads);
+    };
+    return {cut(t), cut(t + 1)};
+  }
+
+  /// Runs body(t, first, last) for every share t of [0, n) (share()), as run() does.
   template <class Body>
   void run_split(int threads, std::size_t n, const Body& body) {
     run(threads, [&](int t) {
-      const auto share = [&](int k) {
-        return n * static_cast<std::size_t>(k) / static_cast<std::size_t>(threads);
-      };
-      body(t, share(t), share(t + 1));
+      const auto [first, last] = share(n, t, threads);
+      body(t, first, last);
     });
   }
 
