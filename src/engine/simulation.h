@@ -98,7 +98,11 @@ class Simulation {
   }
   /// Recomputes the pair forces of the current state, e.g. after the velocities were reset. The
   /// grain arrays are the state, the velocity estimates included: after a step, call
-  /// sync_velocity_estimates() before changing them (std::logic_error otherwise).
+  /// sync_velocity_estimates() before changing them (std::logic_error otherwise). A pair pass
+  /// advances every tangential spring by one step from its current value, and the step's own pair
+  /// pass already did for this state: after a step the springs so advance twice, the second time
+  /// with the new velocities (the run driver does this once, when shear starts, at the settled
+  /// velocities of the preparation's end; docs/performance.md).
   void recompute_forces();
   /// Copies the velocity estimates v~ (grains.vx_est, vy_est, omega_est) back from the grain view.
   /// A step writes them to the view only (the pair pass reads nothing else), so after advance()
