@@ -1,9 +1,9 @@
 // What this machine's memory gives a pass that streams many arrays at once: the read bandwidth of
 // K arrays read in lockstep (32 doubles of each in turn, as a pass over grains reads its fields),
-// for a working set that fits in L2 (2 MB is the L2 of both cores) and one that does not (16 MB,
-// the engine's per-step data at N = 58,000). The arrays are the engine's own (AlignedVector: 2 MB
-// pages, staggered starts), so the figure is the one its passes meet. docs/performance.md quotes
-// it: past about 12 streams the hardware prefetchers lose track and the bandwidth from L3 drops.
+// for a working set in L2 (512 kB of the 1 MB), one past it (4 MB, about a step's data at
+// N = 14,641) and a large one (16 MB, about N = 58,000). The arrays are the engine's own
+// (AlignedVector: 2 MB pages, staggered starts), so the figure is the one its passes meet.
+// docs/performance.md quotes it: from L3 the bandwidth falls as the arrays multiply.
 //
 //   bench_memory --benchmark_filter=StreamRead
 #include <benchmark/benchmark.h>
@@ -17,10 +17,10 @@
 namespace shearcell::bench {
 namespace {
 
-// Args: {streams, working set in MB}.
+// Args: {streams, working set in kB}.
 void BM_StreamRead(benchmark::State& state) {
   const auto streams = static_cast<std::size_t>(state.range(0));
-  const std::size_t bytes = static_cast<std::size_t>(state.range(1)) << 20;
+  const std::size_t bytes = static_cast<std::size_t>(state.range(1)) << 10;
   const std::size_t length = bytes / sizeof(double) / streams / 32 * 32;
   std::vector<AlignedVector<double>> arrays;
   for (std::size_t k = 0; k < streams; ++k) {
@@ -51,8 +51,8 @@ void BM_StreamRead(benchmark::State& state) {
 
 BENCHMARK(BM_StreamRead)
     ->Name("StreamRead")
-    ->ArgsProduct({{2, 4, 8, 12, 16, 24, 32}, {2, 16}})
-    ->ArgNames({"streams", "MB"});
+    ->ArgsProduct({{2, 4, 8, 12, 16, 24, 32}, {512, 4096, 16384}})
+    ->ArgNames({"streams", "kB"});
 
 }  // namespace
 }  // namespace shearcell::bench
