@@ -104,7 +104,8 @@ class RunDriver {
     int threads = options.threads > 0 ? options.threads : static_cast<int>(c.run.threads);
     if (threads == 0) {
       // "Every core", but no more than one thread per 1,500 grains: below that a second thread
-      // can cost more than it saves, as the cores trade the grains at the shares' edges. On the
+      // can cost more than it saves, as each pass's launch, hand-overs and last unit (a few
+      // microseconds) weigh against a step of a few tens (docs/performance.md). On the
       // machine of docs/performance.md, full step, two threads against one: in a busy hour 1.39x
       // slower at N = 1,600, 1.15x slower at 2,500, even at 3,600, 1.18x faster at 6,400; in a
       // quiet one 1.66x faster at 1,600; whole runs of 3,619 grains +20 % (medians).
