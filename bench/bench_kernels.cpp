@@ -125,6 +125,42 @@ void BM_FullStep(benchmark::State& state) {
       static_cast<double>(std::max<std::int64_t>(1, sim.list.builds - builds));
 }
 
+// Bytes of the arrays one step reads or writes, per grain: the grain arrays the grain pass
+// advances (not the ones only a sample, a build or an output reads), the list and its pair
+// histories, the segment sums, the far records and the grain view.
+double step_bytes_per_grain(const Simulation& sim) {
+  const Grains& g = sim.grains;
+  const NeighborList& l = sim.list;
+  auto bytes = [](const auto& a) { return static_cast<double>(a.size() * sizeof(a[0])); };
+  double total = 0;
+  for (const auto* a : {&g.x, &g.y, &g.vx, &g.vy, &g.omega, &g.radius, &g.inv_mass, &g.inv_inertia,
+                        &g.skin_ux, &g.skin_uy, &g.displacement_y})
+    total += bytes(*a);
+  total += bytes(l.pair_i) + bytes(l.pair_j) + bytes(l.damping) + bytes(l.spring) +
+           bytes(l.contact_distance) + bytes(l.row_start) + bytes(l.pair_slot);
+  total += bytes(l.near_fx) + bytes(l.near_fy) + bytes(l.near_ft);
+  total += bytes(l.far_force) + bytes(l.far_start) + bytes(l.far_grain) + bytes(l.far_slot);
+  total += bytes(l.grain_view);
+  return total / static_cast<double>(g.size());
+}
+
+// The full step on one thread over a wider range of N than FullStep: where its cost per grain
+// leaves the caches (docs/performance.md, "the flat cost's capacity curve"). Counters: the
+// cost per grain-step and the step's working set, in bytes per grain and in MB.
+void BM_FlatCost(benchmark::State& state) {
+  omp_set_num_threads(1);
+  Simulation sim = packing(state.range(0), true, Precision::Double);
+  for (auto _ : state) sim.advance();
+  set_counters(state, sim, static_cast<double>(sim.grains.size()));
+  const double n = static_cast<double>(sim.grains.size());
+  // Seconds per grain-step (printed with an SI prefix: 14.9n is 14.9 ns).
+  state.counters["time_per_grain_step"] =
+      benchmark::Counter(n * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["step_bytes_per_grain"] = step_bytes_per_grain(sim);
+  state.counters["step_MB"] = step_bytes_per_grain(sim) * n / 1e6;
+}
+
 // What starting the threads on a pass costs, with an empty job: the step's ThreadTeam against an
 // OpenMP region of the same threads (what the passes ran on before; thread_team.h).
 void BM_LaunchTeam(benchmark::State& state) {
@@ -192,6 +228,20 @@ BENCHMARK(BM_FullStep<true, Precision::Mixed>)
 BENCHMARK(BM_FullStep<false, Precision::Double>)
     ->Name("FullStep/Frictionless/Double")
     ->Apply(step_sizes);
+// Packings of 90,000 and 150,000 grains take 15-30 s each to build.
+BENCHMARK(BM_FlatCost)
+    ->Name("FlatCost/Frictional/Double")
+    ->ArgName("N")
+    ->Arg(1600)
+    ->Arg(5000)
+    ->Arg(14641)
+    ->Arg(25000)
+    ->Arg(40000)
+    ->Arg(58000)
+    ->Arg(90000)
+    ->Arg(150000)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace shearcell::bench

@@ -1,8 +1,9 @@
 // What this machine's memory gives a pass that streams many arrays at once: the read bandwidth of
 // K arrays read in lockstep (32 doubles of each in turn, as a pass over grains reads its fields),
 // for a working set in L2 (512 kB of the 1 MB), one past it (4 MB, about a step's data at
-// N = 14,641) and a large one (16 MB, about N = 58,000). The arrays are the engine's own
-// (AlignedVector: 2 MB pages, staggered starts), so the figure is the one its passes meet.
+// N = 14,641), a large one (16 MB, about N = 58,000) and one out of any cache (64 MB, about
+// N = 250,000). The arrays are the engine's own (AlignedVector: 2 MB pages, staggered starts), so
+// the figure is the one its passes meet.
 // docs/performance.md quotes it: from L3 the bandwidth falls as the arrays multiply.
 //
 //   bench_memory --benchmark_filter=StreamRead
@@ -51,7 +52,7 @@ void BM_StreamRead(benchmark::State& state) {
 
 BENCHMARK(BM_StreamRead)
     ->Name("StreamRead")
-    ->ArgsProduct({{2, 4, 8, 12, 16, 24, 32}, {512, 4096, 16384}})
+    ->ArgsProduct({{2, 4, 8, 12, 16, 24, 32}, {512, 4096, 16384, 65536}})
     ->ArgNames({"streams", "kB"});
 
 }  // namespace
