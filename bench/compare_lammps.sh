@@ -90,4 +90,12 @@ for t in sorted({r[0] for r in rows}, key=int):
     print(f"| {t} | {lammps:.3g} | {ours:.3g} | {ours / lammps:.2f} | {spread} |")
 print(f"(medians of {len(rows) // len({r[0] for r in rows})} rounds; per round: median and range "
       "of the rounds' own ratios)")
+# Each program's speed-up over its own one-thread (one-rank) medians.
+counts = sorted({r[0] for r in rows}, key=int)
+if "1" in counts and len(counts) > 1:
+    def median_of(t, column):
+        return statistics.median(float(r[column]) for r in rows if r[0] == t)
+    for t in counts[1:]:
+        print(f"{t} against 1: LAMMPS {median_of(t, 1) / median_of('1', 1):.2f}x, "
+              f"shearcell {median_of(t, 2) / median_of('1', 2):.2f}x")
 EOF
