@@ -125,9 +125,9 @@ void BM_FullStep(benchmark::State& state) {
       static_cast<double>(std::max<std::int64_t>(1, sim.list.builds - builds));
 }
 
-// Bytes of the arrays one step reads or writes, per grain: the grain arrays the grain pass
-// advances (not the ones only a sample, a build or an output reads), the list and its pair
-// histories, the segment sums, the far records and the grain view.
+// Bytes of the arrays one step reads or writes, per grain: the grain arrays the grain pass reads
+// or advances (not the ones only a sample, a build or an output reads), the list with its
+// springs, the segment sums, the far records and the grain view.
 double step_bytes_per_grain(const Simulation& sim) {
   const Grains& g = sim.grains;
   const NeighborList& l = sim.list;
@@ -145,8 +145,8 @@ double step_bytes_per_grain(const Simulation& sim) {
 }
 
 // The full step on one thread over a wider range of N than FullStep: where its cost per grain
-// leaves the caches (docs/performance.md, "the flat cost's capacity curve"). Counters: the
-// cost per grain-step and the step's working set, in bytes per grain and in MB.
+// leaves the caches (docs/performance.md, third session of 2026-12-18, "The flat cost, by
+// size"). Counters: the cost per grain-step and the step's working set, per grain and in all.
 void BM_FlatCost(benchmark::State& state) {
   omp_set_num_threads(1);
   Simulation sim = packing(state.range(0), true, Precision::Double);
@@ -157,8 +157,9 @@ void BM_FlatCost(benchmark::State& state) {
   state.counters["time_per_grain_step"] =
       benchmark::Counter(n * static_cast<double>(state.iterations()),
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["step_bytes_per_grain"] = step_bytes_per_grain(sim);
-  state.counters["step_MB"] = step_bytes_per_grain(sim) * n / 1e6;
+  const double bytes_per_grain = step_bytes_per_grain(sim);
+  state.counters["step_bytes_per_grain"] = bytes_per_grain;
+  state.counters["step_MB"] = bytes_per_grain * n / 1e6;
 }
 
 // What starting the threads on a pass costs, with an empty job: the step's ThreadTeam against an

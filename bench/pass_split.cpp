@@ -8,8 +8,9 @@
 //
 //   pass_split [N] [steps] [--units]      (defaults 14641 80; --units: the per-unit table)
 //
-// Times in microseconds (steady_clock, about 20 ns a reading). The grains do not move between
-// list builds here (no rebuild check): keep `steps` below about 100.
+// Times in microseconds (steady_clock, about 20 ns a reading). The grains move, but the list is
+// not rebuilt (no skin check) and the cell's offset stands still: keep `steps` below about 100,
+// within which the reference scene needs no rebuild.
 #include <omp.h>
 
 #include <algorithm>
@@ -155,18 +156,16 @@ int main(int argc, char** argv) {
     return s / 1e3;
   };
   std::printf("%-32s %12s %12s\n", "", "1 thread", "2 threads");
-  std::printf("%-32s %12.1f %12.1f\n", "grain pass, wall (median)", one.grain_wall / 1e3,
-              two.grain_wall / 1e3);
-  std::printf("%-32s %12.1f %12.1f\n", "  units of side 0 (best each)", sum(one.grain_unit, 0, cut),
-              sum(two.grain_unit, 0, cut));
-  std::printf("%-32s %12.1f %12.1f\n", "  units of side 1 (best each)",
-              sum(one.grain_unit, cut, units), sum(two.grain_unit, cut, units));
-  std::printf("%-32s %12.1f %12.1f\n", "pair pass, wall (median)", one.pair_wall / 1e3,
-              two.pair_wall / 1e3);
-  std::printf("%-32s %12.1f %12.1f\n", "  units of side 0 (best each)", sum(one.pair_unit, 0, cut),
-              sum(two.pair_unit, 0, cut));
-  std::printf("%-32s %12.1f %12.1f\n", "  units of side 1 (best each)",
-              sum(one.pair_unit, cut, units), sum(two.pair_unit, cut, units));
+  auto print_pass = [&](const char* name, double SplitTimes::*wall,
+                        std::vector<double> SplitTimes::*unit) {
+    std::printf("%-32s %12.1f %12.1f\n", name, one.*wall / 1e3, two.*wall / 1e3);
+    std::printf("%-32s %12.1f %12.1f\n", "  units of side 0 (best each)", sum(one.*unit, 0, cut),
+                sum(two.*unit, 0, cut));
+    std::printf("%-32s %12.1f %12.1f\n", "  units of side 1 (best each)",
+                sum(one.*unit, cut, units), sum(two.*unit, cut, units));
+  };
+  print_pass("grain pass, wall (median)", &SplitTimes::grain_wall, &SplitTimes::grain_unit);
+  print_pass("pair pass, wall (median)", &SplitTimes::pair_wall, &SplitTimes::pair_unit);
   std::printf(
       "two threads: thread 1 starts %.2f / %.2f after the launch (grain / pair pass);\n"
       "the launch returns %.2f / %.2f after thread 0 ends, %.2f / %.2f after thread 1\n",
