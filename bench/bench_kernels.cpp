@@ -68,8 +68,9 @@ void BM_PairForces(benchmark::State& state) {
   set_counters(state, sim, static_cast<double>(sim.grains.size()));
 }
 
-// The grain pass alone as the engine runs it (parallel_passes.h), on a state that
-// is restored every 256 calls so the grains do not drift off under the frozen forces.
+// The grain pass alone as the engine runs it (parallel_passes.h), on a state that is restored
+// every 16 calls so the grains do not drift off under the frozen forces (a frictional pass adds
+// the far terms to the near sums in place, so those grow by them at every call until restored).
 template <bool kFriction>
 void BM_Integrate(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(1));
@@ -88,9 +89,12 @@ void BM_Integrate(benchmark::State& state) {
   double max_u2 = 0;
   PassScratch scratch;
   for (auto _ : state) {
-    if (++calls % 256 == 0) {
+    if (++calls % 16 == 0) {
       state.PauseTiming();
       g = start.grains;  // same sizes: the arrays keep their addresses
+      l.near_fx = start.list.near_fx;
+      l.near_fy = start.list.near_fy;
+      l.near_ft = start.list.near_ft;
       state.ResumeTiming();
     }
     max_u2 = run_grain_pass_units<kFriction, false>(c, in, s, n, scratch).max_skin_displacement_sq;

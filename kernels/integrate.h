@@ -30,9 +30,12 @@ struct GrainPassInput {
   // Pair forces: each grain's sum over the pairs within its force segment (pair_forces.h,
   // SegmentSums), and the list of the other ("far") pairs' j terms, sorted by grain then pair:
   // entry k adds far record far_slot[k] (kFarRecord doubles: F_x, F_y[, F_t]) to far_grain[k].
-  const double* __restrict near_fx;
-  const double* __restrict near_fy;
-  const double* __restrict near_ft;  ///< frictional only
+  // A frictional pass adds the far terms to the near sums in place, so that afterwards they hold
+  // each grain's whole force (the next pair pass writes them anew); a frictionless one leaves
+  // them as they were.
+  double* __restrict near_fx;
+  double* __restrict near_fy;
+  double* __restrict near_ft;  ///< frictional only
   const double* __restrict far_force;
   const std::int32_t* __restrict far_grain;
   const std::int32_t* __restrict far_slot;
@@ -107,9 +110,9 @@ GrainSums integrate_grain_blocks(const GrainPassControl& c, const GrainPassInput
   const double scale_x = c.scale_x, scale_y = c.scale_y, decay = c.velocity_decay;
   const LeesEdwardsBox after = c.box_after;  // a local copy: no store below can alias it
   // Local copies of the array pointers, for the same reason.
-  const double* __restrict near_fx = in.near_fx;
-  const double* __restrict near_fy = in.near_fy;
-  const double* __restrict near_ft = in.near_ft;
+  double* __restrict near_fx = in.near_fx;
+  double* __restrict near_fy = in.near_fy;
+  double* __restrict near_ft = in.near_ft;
   const double* __restrict far_force = in.far_force;
   const std::int32_t* __restrict far_grain = in.far_grain;
   const std::int32_t* __restrict far_slot = in.far_slot;
@@ -129,7 +132,13 @@ GrainSums integrate_grain_blocks(const GrainPassControl& c, const GrainPassInput
 
   // Below this x, x / L rounds below 1 (with a wide margin), so wrap_into_cell leaves x alone.
   const double x_inside = after.length * (1.0 - 0x1p-40);
-  alignas(64) double block_fx[kGrainBlock], block_fy[kGrainBlock], block_ft[kGrainBlock];
+  // Where a block's force sums are completed and read: frictional, in the near sums themselves;
+  // frictionless, in a copy of them here. Side by side (full step, 5-6 rounds each way),
+  // completing them in place made the frictional step 0-5 % faster (the copy of three arrays
+  // went: 2.6 % of the samples) and the frictionless one about 3 % slower at N = 58,000 (its two
+  // arrays, dirtied, go back to memory), so that one keeps its copy (docs/performance.md).
+  constexpr bool kInPlace = kFriction;
+  alignas(64) double block_fx[kInPlace ? 1 : kGrainBlock], block_fy[kInPlace ? 1 : kGrainBlock];
   // The block's v(n + 1) estimates, on their way to the view.
   alignas(64) double block_vx_est[kGrainBlock], block_vy_est[kGrainBlock];
   alignas(64) double block_omega_est[kGrainBlock];
@@ -145,18 +154,20 @@ GrainSums integrate_grain_blocks(const GrainPassControl& c, const GrainPassInput
     const std::size_t count = end - first < kGrainBlock ? end - first : kGrainBlock;
     // Stage 1: each grain's near sum, then its far terms in ascending pair order. The order is
     // Simulation::gather_forces's too, so the v(n) it reconstructs equals the integrator's.
-    for (std::size_t k = 0; k < count; ++k) {
-      block_fx[k] = near_fx[first + k];
-      block_fy[k] = near_fy[first + k];
-      if constexpr (kFriction) block_ft[k] = near_ft[first + k];
+    double* __restrict sum_x = kInPlace ? near_fx + first : block_fx;
+    double* __restrict sum_y = kInPlace ? near_fy + first : block_fy;
+    double* __restrict sum_t = kFriction ? near_ft + first : nullptr;
+    if constexpr (!kInPlace) {
+      std::copy(near_fx + first, near_fx + first + count, block_fx);
+      std::copy(near_fy + first, near_fy + first + count, block_fy);
     }
     const auto block_end = static_cast<std::int32_t>(first + count);
     for (; far < in.far_count && far_grain[far] < block_end; ++far) {
       const std::size_t k = static_cast<std::size_t>(far_grain[far]) - first;
       const double* record = far_force + kRecord * static_cast<std::size_t>(far_slot[far]);
-      block_fx[k] += record[0];
-      block_fy[k] += record[1];
-      if constexpr (kFriction) block_ft[k] += record[2];
+      sum_x[k] += record[0];
+      sum_y[k] += record[1];
+      if constexpr (kFriction) sum_t[k] += record[2];
     }
 
     // Stage 2.
@@ -164,11 +175,11 @@ GrainSums integrate_grain_blocks(const GrainPassControl& c, const GrainPassInput
 #pragma omp simd reduction(+ : kxx, kxy, kyy, ke, fl2, leaving) reduction(max : max_u2)
     for (std::size_t k = 0; k < count; ++k) {
       const std::size_t g = first + k;
-      const double ax = block_fx[k] * inv_mass[g], ay = block_fy[k] * inv_mass[g];
+      const double ax = sum_x[k] * inv_mass[g], ay = sum_y[k] * inv_mass[g];
       double vx = pvx[g], vy = pvy[g];
       const double y0 = py[g];
       double alpha = 0;
-      if constexpr (kFriction) alpha = -radius[g] * block_ft[k] * inv_inertia[g];
+      if constexpr (kFriction) alpha = -radius[g] * sum_t[k] * inv_inertia[g];
       if constexpr (kSample) {
         const double vfx = vx + half_dt * ax - shear_rate * (y0 - mid_height);
         const double vfy = vy + half_dt * ay;
@@ -226,7 +237,7 @@ GrainSums integrate_grain_blocks(const GrainPassControl& c, const GrainPassInput
         double x = px[g], y = py[g], vx = pvx[g];
         crossings += wrap_into_cell(after, x, y, vx) != 0 ? 1 : 0;
         // After the wrap: a grain that crossed carries its velocity in the frame of its new image.
-        block_vx_est[k] = vx + half_dt * (block_fx[k] * inv_mass[g]);
+        block_vx_est[k] = vx + half_dt * (sum_x[k] * inv_mass[g]);
         px[g] = x;
         py[g] = y;
         pvx[g] = vx;

@@ -33,8 +33,9 @@ inline SegmentSums segment_sums(NeighborList& l) {
           l.far_force.data(), l.far_start.data(), l.pair_slot.data()};
 }
 
-/// The grain pass's inputs: the segment sums, the far pairs and the grains' constants.
-inline GrainPassInput grain_pass_input(const Grains& g, const NeighborList& l) {
+/// The grain pass's inputs: the segment sums (which a frictional pass completes in place), the far
+/// pairs and the grains' constants.
+inline GrainPassInput grain_pass_input(const Grains& g, NeighborList& l) {
   return {l.near_fx.data(),   l.near_fy.data(),  l.near_ft.data(),    l.far_force.data(),
           l.far_grain.data(), l.far_slot.data(), l.far_grain.size(),  g.radius.data(),
           g.mass.data(),      g.inv_mass.data(), g.inv_inertia.data()};

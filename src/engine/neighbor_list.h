@@ -69,7 +69,8 @@ class NeighborList {
   AlignedVector<double> fx, fy, ft;
   AlignedVector<std::int64_t> row_start;
   /// Per grain: the sum of its terms of the pairs within its force segment (force on it, and the
-  /// sum of F_t; frictional only), as the last pair pass left them.
+  /// sum of F_t; frictional only), as the last pair pass left them. A frictional grain pass adds
+  /// the far terms to them in place (integrate.h); between steps they are always the pair pass's.
   AlignedVector<double> near_fx, near_fy, near_ft;
   /// The forces of the pairs whose j lies in a later force segment than i ("far" pairs), as the
   /// last pair pass left them: records of kFarRecord doubles in pair order, record r for pair
