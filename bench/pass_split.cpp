@@ -65,7 +65,7 @@ SplitTimes run_split(const Simulation& base, int threads, std::size_t cut, int s
   out.grain_unit.assign(units, 1e300);
   out.pair_unit.assign(units, 1e300);
   std::vector<double> grain_wall, pair_wall, start[2][2], tail[2][2];
-  std::vector<std::int64_t> unit_cycles(units);
+  std::vector<std::int64_t> unit_ns(units);
   std::int64_t begun[2], ended[2];
   auto share = [&](int t) {
     if (threads == 1) return std::make_pair(std::size_t{0}, units);
@@ -79,13 +79,13 @@ SplitTimes run_split(const Simulation& base, int threads, std::size_t cut, int s
       for (std::size_t u = lo; u < hi; ++u) {
         const std::int64_t a = now_ns();
         unit(t, u);
-        unit_cycles[u] = now_ns() - a;
+        unit_ns[u] = now_ns() - a;
       }
       ended[t] = now_ns();
     });
     const std::int64_t back = now_ns();
     for (std::size_t u = 0; u < units; ++u)
-      best[u] = std::min(best[u], static_cast<double>(unit_cycles[u]));
+      best[u] = std::min(best[u], static_cast<double>(unit_ns[u]));
     for (int t = 0; t < threads; ++t) {
       start[which][t].push_back(static_cast<double>(begun[t] - launch));
       tail[which][t].push_back(static_cast<double>(back - ended[t]));
