@@ -6,9 +6,15 @@ packages=(
   build-essential cmake g++ clang libclang-rt-14-dev
   libeigen3-dev libhdf5-dev hdf5-tools libtomlplusplus-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcgal-dev libgmp-dev libmpfr-dev
-  python3-matplotlib python3-h5py python3-numpy
+  python3-matplotlib python3-h5py python3-numpy nlohmann-json3-dev python3-pytest
 )
-if [[ "${1:-}" == "--with-lammps" ]]; then packages+=(lammps openmpi-bin); fi
+for option in "$@"; do
+  case "$option" in
+    --with-lammps) packages+=(lammps openmpi-bin) ;;
+    --with-workflow) packages+=(snakemake python3-pytest) ;;
+    --with-slurm) packages+=(slurmctld slurmd slurm-client munge) ;;
+  esac
+done
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -2,6 +2,7 @@
 //   shearcell run CONFIG.toml [--out DIR] [--set SECTION.KEY=VALUE]... [--threads N] [--resume] [--quiet]
 //   shearcell analyze DIR [--set analysis.KEY=VALUE]...
 //   shearcell info FILE.h5
+//   shearcell check CONFIG.toml [--set SECTION.KEY=VALUE]...
 // Exit status: 0 success, 2 bad input (one message on stderr), 1 failure while running.
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include "src/core/errors.h"
 #include "src/engine/offline_analysis.h"
 #include "src/engine/run_driver.h"
+#include "src/engine/scene.h"
 #include "src/io/checkpoint_file.h"
 #include "src/io/h5md_writer.h"
 
@@ -49,6 +51,12 @@ int run_main(int argc, char** argv) {
   analyze->add_option("--set", analyze_overrides, "override an analysis key: analysis.KEY=VALUE");
   analyze->add_flag("--quiet", quiet, "no progress on stderr");
 
+  std::string check_path;
+  std::vector<std::string> check_overrides;
+  CLI::App* check = app.add_subcommand(
+      "check", "validate a scene and print what a run of it costs (grains, steps) as one JSON line");
+  check->add_option("config", check_path, "scene config (TOML)")->required();
+  check->add_option("--set", check_overrides, "override a config key: SECTION.KEY=VALUE (repeatable)");
   std::string info_path;
   CLI::App* info = app.add_subcommand("info", "what a run or checkpoint file holds");
   info->add_option("file", info_path, "run.h5 or checkpoint.h5")->required();
@@ -82,6 +90,21 @@ int run_main(int argc, char** argv) {
       if (o.rfind("analysis.", 0) != 0)
         throw shearcell::InputError("--set " + o + ": analyze takes only analysis.* keys");
     return shearcell::analyze_run(analyze_dir, analyze_overrides, quiet);
+  }
+  if (*check) {
+    const shearcell::Scene scene = shearcell::resolve_scene(shearcell::load_config(check_path, check_overrides));
+    const auto& run_config = scene.config.run;
+    const double dt = scene.simulation.dt;
+    // Steps per unit strain: the cost model of a sweep multiplies them by grains and strains.
+    std::printf(
+        "{\"grains\": %lld, \"friction\": %s, \"timestep\": %.17g, \"shear_rate\": %.17g, "
+        "\"steps_per_strain\": %.17g, \"steady_strain\": %s, \"steady_strain_max\": %.17g, "
+        "\"measure_strain\": %.17g}\n",
+        static_cast<long long>(scene.grain_count), scene.simulation.friction ? "true" : "false", dt,
+        scene.shear_rate, scene.shear_rate > 0 ? 1.0 / (dt * scene.shear_rate) : 0.0,
+        run_config.steady_strain ? std::to_string(*run_config.steady_strain).c_str() : "null",
+        run_config.steady_strain_max, run_config.measure_strain);
+    return 0;
   }
   if (*info) {
     if (!std::filesystem::exists(info_path))

@@ -22,6 +22,7 @@
 #include "src/engine/scene_builder.h"
 #include "src/engine/simulation.h"
 #include "src/engine/snapshot_schedule.h"
+#include "src/engine/steady_state.h"
 #include "src/engine/state_archive.h"
 #include "src/io/checkpoint_file.h"
 #include "src/io/h5md_writer.h"
@@ -158,9 +159,7 @@ class RunDriver {
   // Preparation.
   double settled_since_ = -1;  ///< time since which the pressure has stayed within 2 % of P
   // Steady state.
-  double steady_window_end_ = 1.0;
-  std::int64_t steady_windows_ = 0;
-  SampleSums steady_window_, steady_previous_;
+  SteadyStateDetector steady_;
   bool steady_detected_ = false;
   double steady_strain_ = 0;
   // Measurement.
@@ -239,10 +238,7 @@ void RunDriver::visit(A& a) {
   }
   a.integer("driver/phase", phase_);
   a.real("driver/settled_since", settled_since_);
-  a.real("driver/steady_window_end", steady_window_end_);
-  a.integer("driver/steady_windows", steady_windows_);
-  steady_window_.visit(a, "driver/steady_window/");
-  steady_previous_.visit(a, "driver/steady_previous/");
+  steady_.visit(a, "driver/steady/");
   std::int64_t detected = steady_detected_;
   a.integer("driver/steady_detected", detected);
   steady_detected_ = detected != 0;
@@ -334,10 +330,7 @@ void RunDriver::start_shear() {
   sim_.filtered_stress_yy = sim_.filtered_pressure;
   sim_.recompute_forces();
   phase_ = Phase::Steady;
-  steady_window_ = {};
-  steady_previous_ = {};
-  steady_windows_ = 0;
-  steady_window_end_ = 1.0;
+  steady_ = SteadyStateDetector();
 }
 
 void RunDriver::start_measure() {
@@ -372,7 +365,7 @@ void RunDriver::measure_duties() {
 void RunDriver::on_sample(const Sample& s) {
   row_.add(s);
   if (s.step - row_start_step_ >= scene_.observable_steps) write_observable_row(s);
-  if (phase_ == Phase::Steady) steady_window_.add(s);
+  if (phase_ == Phase::Steady) steady_.add(s.packing_fraction, s.stress_xy, s.stress_yy);
   if (phase_ == Phase::Measure) {
     measure_sums_.add(s);
     const double progress = (s.strain - measure_start_strain_) / scene_.config.run.measure_strain;
@@ -456,22 +449,9 @@ void RunDriver::after_step() {
         if (sim_.strain >= *c.run.steady_strain) start_measure();
         break;
       }
-      if (sim_.strain < steady_window_end_) break;
-      // Auto: windows of one strain; steady once two consecutive windows agree (packing within
-      // 0.002, effective friction within 0.03, and with pressure control mean sigma_yy within 3 % of
-      // P), or at run.steady_strain_max.
-      const SampleSums w = steady_window_, prev = steady_previous_;
-      bool steady = false;
-      if (steady_windows_ >= 1 && w.count > 0 && prev.count > 0) {
-        const double phi = w.packing / w.count, phi_prev = prev.packing / prev.count;
-        const double mu = -w.stress_xy / w.stress_yy, mu_prev = -prev.stress_xy / prev.stress_yy;
-        const bool pressure_ok = !c.flow.pressure_control || std::fabs(w.stress_yy / w.count - 1.0) < 0.03;
-        steady = std::fabs(phi - phi_prev) < 0.002 && std::fabs(mu - mu_prev) < 0.03 && pressure_ok;
-      }
-      steady_previous_ = w;
-      steady_window_ = {};
-      ++steady_windows_;
-      steady_window_end_ += 1.0;
+      // Auto: the statistical rule of steady_state.h, judged at the end of every block.
+      if (sim_.strain < steady_.next_block_end()) break;
+      const bool steady = steady_.close_block();
       if (steady) steady_detected_ = true;
       if (steady || sim_.strain >= c.run.steady_strain_max) start_measure();
       break;
@@ -629,6 +609,9 @@ void RunDriver::write_summary() {
   j.set("cell_length", sim_.box.length);
   j.set("strain_steady", steady_strain_);
   j.set("steady_detected", c.run.steady_strain ? true : steady_detected_);
+  // Where MSER put the end of the transient (the measurement starts later, at strain_steady).
+  j.set("steady_truncation_strain", c.run.steady_strain ? NAN : steady_.truncation_strain());
+  j.set("transient_wall_fraction", wall_seconds_ > 0 ? 1.0 - measure_wall_seconds_ / wall_seconds_ : NAN);
   j.set("strain_measured", sim_.strain - measure_start_strain_);
   j.set("steps", sim_.step);
   j.set("wall_seconds", wall_seconds_);
