@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Side-by-side speed of LAMMPS and shearcell on the same constant-volume scene
-# (/work/shared/bench/lammps-shear.in and configs/lammps_constant_volume.toml: 14,641 disks,
+# (bench/lammps_shear.in and configs/lammps_constant_volume.toml: 14,641 disks,
 # packing 0.82, k_n 1000, k_t 500, mu 0.5, dt 0.0013, skin 0.2, gamma_dot 0.01), for 1 and 2
 # threads / MPI ranks. The figure compared is particle-steps/s of the shear run only: LAMMPS's
 # "timesteps/s" of its second run times n^2, and shearcell's particle_steps_per_second from
@@ -12,7 +12,8 @@
 #
 # Usage: bench/compare_lammps.sh [REPEATS]     (default 3)
 # Environment: SHEARCELL (binary; default build/perf/shearcell), LMP (default lmp), MPIRUN
-# (default mpirun), THREADS (default "1 2"), LAMMPS_INPUT, CONFIG, OUT (scratch directory).
+# (default mpirun), THREADS (default "1 2"), LAMMPS_INPUT (default bench/lammps_shear.in beside
+# this script), CONFIG, OUT (scratch directory).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -22,7 +23,7 @@ shearcell="${SHEARCELL:-$root/build/perf/shearcell}"
 lmp="${LMP:-lmp}"
 mpirun="${MPIRUN:-mpirun}"
 threads_list="${THREADS:-1 2}"
-lammps_input="${LAMMPS_INPUT:-/work/shared/bench/lammps-shear.in}"
+lammps_input="${LAMMPS_INPUT:-$here/lammps_shear.in}"
 config="${CONFIG:-$root/configs/lammps_constant_volume.toml}"
 out="${OUT:-$(mktemp -d /tmp/compare_lammps.XXXXXX)}"
 side=121  # n x n grains, as the config's grains.count = 14641
