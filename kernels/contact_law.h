@@ -2,9 +2,10 @@
 // Contact arithmetic as stateless inline functions, in the manner of LAMMPS's gran_sub_mod kernels:
 // the scalar reference, the SIMD pair loop and the OpenMP path all evaluate these same expressions.
 //
-// Conventions (physics-notes.md): n is the unit vector from i to j, overlap = R_i + R_j - |r_ij|,
-// v_n = (v_j - v_i) . n is negative while the grains approach. The tangent is t = (-n_y, n_x) and
-// xi is the tangential spring: the displacement of j's contact point relative to i's, along t.
+// Conventions (docs/physics.md, "Contact law"): n is the unit vector from i to j,
+// overlap = R_i + R_j - |r_ij|, v_n = (v_j - v_i) . n is negative while the grains approach. The
+// tangent is t = (-n_y, n_x) and xi is the tangential spring: the displacement of j's contact point
+// relative to i's, along t.
 // A 2D tangential spring is a scalar along the current tangent, so it turns with the contact and
 // needs no explicit projection.
 #include <cmath>

@@ -1,7 +1,7 @@
 #pragma once
 // Transverse mean square displacement <dy^2>(tau) of the measured window, accumulated on the fly
 // from the engine's samples, with the diffusivity fit, its block standard error and the
-// super-diffusive -> diffusive crossover (Kharel & Rognon, physics-notes "Diffusion and vortices").
+// super-diffusive -> diffusive crossover (Kharel & Rognon; docs/physics.md, "Diffusion").
 //
 // Conventions (units: d = 1, t_i = 1; times in t_i, MSD in d^2):
 // - Samples arrive every dt_s; sample n is at first_time + n dt_s. The window holds M + 1 samples,
