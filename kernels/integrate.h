@@ -132,11 +132,12 @@ GrainSums integrate_grain_blocks(const GrainPassControl& c, const GrainPassInput
 
   // Below this x, x / L rounds below 1 (with a wide margin), so wrap_into_cell leaves x alone.
   const double x_inside = after.length * (1.0 - 0x1p-40);
-  // Where a block's force sums are completed and read: frictional, in the near sums themselves;
-  // frictionless, in a copy of them here. Side by side (full step, 5-6 rounds each way),
-  // completing them in place made the frictional step 0-5 % faster (the copy of three arrays
-  // went: 2.6 % of the samples) and the frictionless one about 3 % slower at N = 58,000 (its two
-  // arrays, dirtied, go back to memory), so that one keeps its copy (docs/performance.md).
+  // Where a block's force sums are completed and read. Frictional: in the near sums themselves,
+  // which saves copying three arrays per block; the far terms added here are gone when the next
+  // pair pass writes the sums anew, so between steps (checkpoints, gather_forces) the arrays hold
+  // the pair pass's sums. Frictionless: in a copy here, because its two arrays, once written,
+  // go back to memory at large N, which costs more than the copy. `FullStep/Frictional/Double`
+  // and `FullStep/Frictionless/Double` at N = 58,000 (bench_kernels) guard the choice.
   constexpr bool kInPlace = kFriction;
   alignas(64) double block_fx[kInPlace ? 1 : kGrainBlock], block_fy[kInPlace ? 1 : kGrainBlock];
   // The block's v(n + 1) estimates, on their way to the view.

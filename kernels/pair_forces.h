@@ -542,8 +542,10 @@ PairSums compute_pair_forces(const LeesEdwardsBox& box, const ContactParameters&
 /// segment of kForceSegment slots. Segments are fixed by slot, independent of the thread count,
 /// and the pair pass splits its work between threads at segment boundaries, so each segment's
 /// sums have one writer and one order. The other pairs (about 11 % at 256: Hilbert blocks this
-/// size have a short perimeter) stay with the grain pass (NeighborList::far_*). 128 and 512 were
-/// measured too: more far pairs, or local sums that no longer fit in L1, cost more.
+/// size have a short perimeter) stay with the grain pass (NeighborList::far_*). The size weighs
+/// two costs: a smaller segment leaves more pairs far, a larger one's sums and term records no
+/// longer fit in L1 beside the pair blocks. `FullStep/Frictional/Double` (bench_kernels) guards
+/// it, against 128 and 512.
 inline constexpr std::size_t kForceSegment = 256;
 
 /// Whether pair (i, j) joins grains of different force segments: its j term is then summed by the
@@ -604,9 +606,9 @@ struct PairForceRing {
 /// a block, in whole blocks (a segment is summed when the block holding its last pair is done, and
 /// then all of its pairs must still be in the ring). The ring's arrays hold twice this: a segment
 /// that wraps around the end is summed from a copy of its head placed after the end, so that the
-/// sums read it contiguously. As small as that allows, so that it stays in L1: a ring of 4,096
-/// pairs made the one-thread step at N = 14,641 about 10 % slower than the per-pair arrays it
-/// replaces, this size within 3 % of them (and faster with two threads and at N = 58,000).
+/// sums read it contiguously. As small as that allows, so that it stays in L1 beside the stage
+/// buffers and the term records: a ring whose writes miss L1 pays the memory traffic it exists to
+/// avoid. `FullStep/Frictional/Double/N:14641/threads:1` (bench_kernels) guards the size.
 inline std::size_t pair_ring_size(const std::int64_t* row_start, std::size_t grain_count) {
   std::int64_t largest = 0;
   for (std::size_t first = 0; first < grain_count; first += kForceSegment) {
@@ -718,12 +720,14 @@ inline void sum_segment_rows(const std::int64_t* __restrict row_start, const Pai
 /// instead of two or three, and each lane adds in the order of the scalar loop, so all three
 /// forms give the same bits. A grain's j terms all come from earlier rows (j > i), so its sum is
 /// complete when its own row is done. The far records start from -0, the identity of addition,
-/// so each holds its pair's force to the bit (a force of -0 too). (Writing the far records as a
-/// second store per pair, or choosing between a scratch slot and the record by a select, made the
-/// loop 11-20 % slower: it is bound by its instructions, not by memory.) Not inlined: inlined into
-/// the pair pass's work loop, its inner loop lost registers to the code around it (the term base
-/// and output pointers reloaded from the stack per pair) and the one-thread step got 10-20 %
-/// slower, where in isolation it is 18 % faster than the form it replaces.
+/// so each holds its pair's force to the bit (a force of -0 too). The loop is bound by its
+/// instructions, not by memory: per pair it does three loads, one add for the row and one
+/// read-modify-write for the j term, and a far pair takes the same path (its term record is its
+/// far record, copied out once after the loop), with no second store and no select. Not inlined:
+/// inside the pair pass's work loop the inner loop loses registers to the code around it (the
+/// term base and output pointers reloaded from the stack at every pair).
+/// `PairForces/Frictional/Double` and `FullStep/Frictional/Double` on one thread (bench_kernels)
+/// guard both choices.
 template <bool kFriction>
 [[gnu::noinline]] void sum_segment(const std::int64_t* __restrict row_start,
                                    const PairForceSource& in, std::size_t first, std::size_t last,

@@ -102,7 +102,7 @@ class Simulation {
   /// advances every tangential spring by one step from its current value, and the step's own pair
   /// pass already did for this state: after a step the springs so advance twice, the second time
   /// with the new velocities (the run driver does this once, when shear starts, at the settled
-  /// velocities of the preparation's end; docs/performance.md).
+  /// velocities of the preparation's end).
   void recompute_forces();
   /// Copies the velocity estimates v~ (grains.vx_est, vy_est, omega_est) back from the grain view.
   /// A step writes them to the view only (the pair pass reads nothing else), so after advance()

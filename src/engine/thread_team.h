@@ -2,13 +2,12 @@
 // A persistent team of worker threads that runs the step's two passes (parallel_passes.h) and
 // the list builds.
 //
-// Why not an OpenMP region per pass: on the 2-vCPU machine of docs/performance.md an empty libgomp
-// region of two threads costs 3.3-3.6 us (the master's futex wake, a system call at 1.1 us on
-// this paravirtualised VM, then the worker's start and the closing barrier, which wakes again),
-// and a step opens two: 7 us, 20-40 % of a two-thread step at N = 1,600 and 4 % at 14,641. Here
-// a launch is one cache-line handoff each way (0.6 us in a stand-alone loop, 0.9-1.0 us in the
-// Launch/Team benchmark): the workers spin on an epoch counter between jobs and make no system
-// call while they do.
+// Why not an OpenMP region per pass: a libgomp region starts its workers with a futex wake (a
+// system call, dear on a paravirtualised VM) and ends in a barrier that wakes again, and a step
+// opens two regions, a fixed cost that weighs most on small cells. Here a launch is one
+// cache-line handoff each way: the workers spin on an epoch counter between jobs and make no
+// system call while they do. `Launch/Team` against `Launch/OpenMP` (bench_kernels) measures the
+// launch, `FullStep/*/N:1600/threads:2` what it means for a step.
 //
 // Spinning workers hold their cores. So they spin only for a while after each job (spin_time,
 // longer than the gap between two passes), then sleep on the epoch (std::atomic::wait, a futex;

@@ -4,9 +4,10 @@
 // Each thread owns a contiguous share of the units and works through it from the front, so from
 // step to step a thread touches the same grains and pairs and finds them in its own L2. A thread
 // whose share is done takes units, one at a time, from the back of another thread's share. On a
-// shared or throttled machine the cores do not run at the same speed (on the 2-vCPU machine of
-// docs/performance.md one core ran the pair pass 25-40 % slower than the other, alone or not);
-// a static split then makes the fast core wait for the slow one every step.
+// shared or throttled machine the cores need not run at the same speed, and a static split then
+// makes the fast core wait for the slow one every step; with equal cores a thread steals nothing
+// but its partner's last units, so the shares cost nothing measurable there. `FullStep/*/threads:2`
+// (bench_kernels) guards both cases.
 //
 // Which thread runs a unit changes nothing in the results: every unit writes its own outputs and
 // its own entry of any per-unit reduction, which the caller sums in unit order afterwards.
