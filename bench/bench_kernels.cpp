@@ -149,8 +149,8 @@ double step_bytes_per_grain(const Simulation& sim) {
 }
 
 // The full step on one thread over a wider range of N than FullStep: where its cost per grain
-// leaves the caches (docs/performance.md, third session of 2026-12-18, "The flat cost, by
-// size"). Counters: the cost per grain-step and the step's working set, per grain and in all.
+// leaves the caches (docs/performance.md, "The flat cost per grain-step against N"). Counters:
+// the cost per grain-step and the step's working set, per grain and in all.
 void BM_FlatCost(benchmark::State& state) {
   omp_set_num_threads(1);
   Simulation sim = packing(state.range(0), true, Precision::Double);
@@ -167,7 +167,7 @@ void BM_FlatCost(benchmark::State& state) {
 }
 
 // What starting the threads on a pass costs, with an empty job: the step's ThreadTeam against an
-// OpenMP region of the same threads (what the passes ran on before; thread_team.h).
+// OpenMP region of the same threads (the launch that thread_team.h explains avoiding).
 void BM_LaunchTeam(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
   ThreadTeam& team = ThreadTeam::shared();
