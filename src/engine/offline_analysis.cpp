@@ -49,7 +49,7 @@ int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>
         const LeesEdwardsBox box = box_of(f);
         if (!vortices) vortices = std::make_unique<VortexAnalysis>(c, box_of(reader.read_frame(0)));
         vortices->add(scaled(f.x, u.length), scaled(f.y, u.length), scaled(f.vx, u.velocity()),
-                      scaled(f.vy, u.velocity()), box);
+                      scaled(f.vy, u.velocity()), box, f.step, chosen[k]);
         if (!quiet) std::fprintf(stderr, "[analyze] vortices: snapshot %zu / %zu\r", k + 1, chosen.size());
       }
       if (!quiet) std::fprintf(stderr, "\n");

@@ -24,11 +24,16 @@ VortexAnalysis::VortexAnalysis(const SceneConfig& config, const LeesEdwardsBox& 
     : pair_correlation(pair_options(config, box_at_start)) {}
 
 void VortexAnalysis::add(std::span<const double> x, std::span<const double> y, std::span<const double> vx,
-                         std::span<const double> vy, const LeesEdwardsBox& box) {
+                         std::span<const double> vy, const LeesEdwardsBox& box, std::int64_t step,
+                         std::int64_t frame) {
   const PeriodicTriangulation& t = delaunay_.triangulate(x, y, box);
   detector_.detect(x, y, vx, vy, box, t);
   statistics.add(detector_);
   pair_correlation.add_snapshot(x, y, box, detector_.vortex_sets());
+  const auto grain_label = detector_.grain_label();
+  labels.insert(labels.end(), grain_label.begin(), grain_label.end());
+  label_steps.push_back(step);
+  label_frames.push_back(frame);
 }
 
 OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim) : scene_(scene) {
@@ -55,10 +60,14 @@ void OnlineAnalysis::start(const Simulation& sim) {
   if (c.output.frame_interval && *c.output.frame_interval > 0) {
     const auto frames = frame_strains(c.run.measure_strain, *c.output.frame_interval);
     snapshot_strains_.clear();
-    for (std::int64_t k : choose_snapshots(static_cast<std::int64_t>(frames.size()), c.analysis.snapshots, seed))
+    snapshot_frames_.clear();
+    for (std::int64_t k : choose_snapshots(static_cast<std::int64_t>(frames.size()), c.analysis.snapshots, seed)) {
       snapshot_strains_.push_back(frames[k]);
+      snapshot_frames_.push_back(k);
+    }
   } else {
     snapshot_strains_ = random_snapshot_strains(c.run.measure_strain, c.analysis.snapshots, seed);
+    snapshot_frames_.assign(snapshot_strains_.size(), -1);
   }
 }
 
@@ -98,7 +107,7 @@ void OnlineAnalysis::after_step(const Simulation& sim) {
     if (!gathered) gather_by_id(sim);
     gathered = true;
     ThreadTeam::shared().park();
-    vortices_->add(x_, y_, vx_, vy_, sim.box);
+    vortices_->add(x_, y_, vx_, vy_, sim.box, sim.step, snapshot_frames_[next_snapshot_]);
     ++next_snapshot_;
   }
 }
@@ -171,6 +180,20 @@ void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* 
     if (hist.empty()) hist.push_back(0.0);
     writer.write_analysis_array("vortices/size_histogram", hist, {hist.size()},
                                 {{"definition", std::string("entry s: vortices of s grains, summed over snapshots")}});
+    const std::size_t snapshots = vortices->label_steps.size();
+    if (snapshots > 0) {
+      const std::size_t grains = vortices->labels.size() / snapshots;
+      writer.write_analysis_integers(
+          "vortices/labels", vortices->labels, {snapshots, grains},
+          {{"definition", std::string("per snapshot (row) and grain in id order: the label of the largest vortex "
+                                      "holding the grain (0 the largest, by size then grain list), -1 outside "
+                                      "any vortex")}});
+      writer.write_analysis_integers("vortices/label_steps", vortices->label_steps, {snapshots},
+                                     {{"definition", std::string("step of each snapshot")}});
+      writer.write_analysis_integers(
+          "vortices/label_frames", vortices->label_frames, {snapshots},
+          {{"definition", std::string("index of each snapshot among /particles/grains frames, -1 if none")}});
+    }
   }
 }
 

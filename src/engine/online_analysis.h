@@ -22,10 +22,15 @@ namespace shearcell {
 class VortexAnalysis {
  public:
   VortexAnalysis(const SceneConfig& config, const LeesEdwardsBox& box_at_start);
+  /// `step` and `frame` (the snapshot's index among the saved frames, -1 when it is none) name
+  /// the snapshot in the labels written to run.h5.
   void add(std::span<const double> x, std::span<const double> y, std::span<const double> vx,
-           std::span<const double> vy, const LeesEdwardsBox& box);
+           std::span<const double> vy, const LeesEdwardsBox& box, std::int64_t step, std::int64_t frame);
   VortexStatistics statistics;
   PairCorrelationAccumulator pair_correlation;
+  /// Per snapshot, per grain in id order: its vortex label (0 the largest), -1 outside any vortex;
+  /// snapshot-major. With the snapshots' steps and frame indices.
+  std::vector<std::int64_t> labels, label_steps, label_frames;
 
  private:
   PeriodicDelaunay delaunay_;
@@ -62,6 +67,7 @@ class OnlineAnalysis {
         vortices_->statistics.load(data->reals, data->integers, "analysis/vortices/");
         vortices_->pair_correlation.load(data->reals, data->integers, "analysis/g/");
       }
+      a.integers("analysis/snapshot_frames", snapshot_frames_);
     } else {
       auto* data = a.data();
       if (msd_) msd_->save(data->reals, data->integers, "analysis/msd/");
@@ -69,6 +75,12 @@ class OnlineAnalysis {
         vortices_->statistics.save(data->reals, data->integers, "analysis/vortices/");
         vortices_->pair_correlation.save(data->reals, data->integers, "analysis/g/");
       }
+      a.integers("analysis/snapshot_frames", snapshot_frames_);
+    }
+    if (vortices_) {
+      a.integers("analysis/vortices/labels", vortices_->labels);
+      a.integers("analysis/vortices/label_steps", vortices_->label_steps);
+      a.integers("analysis/vortices/label_frames", vortices_->label_frames);
     }
   }
 
@@ -82,6 +94,7 @@ class OnlineAnalysis {
   LeesEdwardsBox start_box_;
   std::int64_t next_snapshot_ = 0;
   std::vector<double> snapshot_strains_;  ///< relative to the start of the window
+  std::vector<std::int64_t> snapshot_frames_;  ///< each snapshot's frame index, -1 without frames
   std::vector<double> x_, y_, vx_, vy_, dy_;
   AlignedVector<double> fvx_, fvy_, fw_;
 };
