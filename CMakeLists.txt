@@ -22,6 +22,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
 
 # Host SIMD detection, as GROMACS does: the default build targets this machine; the portable build
 # targets baseline x86-64 so one binary runs anywhere.
@@ -63,6 +64,8 @@ endfunction()
 shearcell_module(shearcell_io src/io ${HDF5_C_LIBRARIES})
 target_include_directories(shearcell_io SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(shearcell_io PUBLIC ${HDF5_DEFINITIONS})
+# Private: only summary_json.cpp includes it, so the other modules compile without it.
+target_link_libraries(shearcell_io PRIVATE nlohmann_json::nlohmann_json)
 shearcell_module(shearcell_config src/config PkgConfig::TOMLPP)
 shearcell_module(shearcell_analysis src/analysis Eigen3::Eigen)
 shearcell_module(shearcell_engine src/engine shearcell_io shearcell_config shearcell_analysis)
