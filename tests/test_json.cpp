@@ -133,13 +133,13 @@ TEST(SummaryJsonParse, RefusesWhatIsNotAFlatObjectWithClearMessages) {
   EXPECT_NE(message_of("{\"a\": [1]}").find("nested"), std::string::npos);
   EXPECT_NE(message_of("{\n\"a\": 1,\n\"b\" 2}").find("line 3"), std::string::npos);
   EXPECT_NE(message_of("{\"a\": 01}").find("summary.json"), std::string::npos);
-  EXPECT_NE(message_of("{\"a\": 1} x").find("after the closing"), std::string::npos);
-  EXPECT_NE(message_of("{\"a\": \"open").find("unterminated"), std::string::npos);
+  EXPECT_NE(message_of("{\"a\": 1} x").find("expected end of input"), std::string::npos);
+  EXPECT_NE(message_of("{\"a\": \"open").find("missing closing quote"), std::string::npos);
   EXPECT_NE(message_of("[1, 2]").find("expected a JSON object"), std::string::npos);
-  EXPECT_NE(message_of("{\"a\": 1.}").find("malformed number"), std::string::npos);
-  EXPECT_NE(message_of("{\"a\": +1}").find("expected a value"), std::string::npos);
-  EXPECT_NE(message_of("{\"a\": 1e999}").find("out of the range"), std::string::npos);
-  EXPECT_NE(message_of("").find("expected a JSON object"), std::string::npos);
+  EXPECT_NE(message_of("{\"a\": 1.}").find("expected digit after '.'"), std::string::npos);
+  EXPECT_NE(message_of("{\"a\": +1}").find("invalid literal"), std::string::npos);
+  EXPECT_NE(message_of("{\"a\": 1e999}").find("number overflow"), std::string::npos);
+  EXPECT_NE(message_of("").find("unexpected end of input"), std::string::npos);
 }
 
 TEST_F(JsonTest, ReadingAMissingFileIsAnInputError) {

@@ -1,8 +1,10 @@
 #pragma once
 // summary.json: one flat JSON object of a run's headline numbers (INTERFACE.md), keys in the order
-// they were first set so that the file reads like a report. Doubles are printed in their shortest
-// round-trip form (parsing the text gives back the same double); NaN and infinities, which JSON
-// cannot express, are written as null.
+// they were first set so that the file reads like a report. nlohmann::ordered_json writes and parses
+// the text; this class keeps the order, the value types and the flat-object check. Doubles are
+// printed in round-trip form (parsing the text gives back the same double; Grisu2, so now and then
+// one digit longer than the shortest) and whole ones keep a ".0", which tells them from integers;
+// NaN and infinities, which JSON cannot express, are written as null.
 #include <concepts>
 #include <cstdint>
 #include <filesystem>
@@ -44,7 +46,8 @@ class SummaryJson {
 
   /// Parses a flat JSON object (as written by to_string(), or by hand). Integers without fraction
   /// or exponent that fit in int64 become int64, other numbers double, null becomes NaN. Throws
-  /// InputError naming the file, the line and what is wrong (missing file, nested values, syntax).
+  /// InputError naming the file and what is wrong: a missing file, a syntax error (with its line
+  /// and column), a number beyond a double, a top level that is not an object, a nested value.
   static SummaryJson read(const std::filesystem::path& path);
   static SummaryJson parse(std::string_view text, std::string_view source_name);
   /// The numeric keys of a flat object (booleans as 0/1, null as NaN); strings are skipped.
@@ -56,7 +59,8 @@ class SummaryJson {
 
 /// `text` as a JSON string literal, quotes included.
 std::string json_quoted(std::string_view text);
-/// `value` as a JSON number in shortest round-trip form, or null when not finite.
+/// `value` as a JSON number in shortest round-trip form ("2" for 2.0), or null when not finite.
+/// to_string() does not use it: nlohmann formats the doubles there.
 std::string json_number(double value);
 
 }  // namespace shearcell::io
