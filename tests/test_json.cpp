@@ -84,6 +84,23 @@ TEST(SummaryJson, KeepsInsertionOrderAndReplacesInPlace) {
   EXPECT_EQ(SummaryJson().to_string(), "{}\n");
 }
 
+TEST(SummaryJson, WholeDoublesKeepTheirTypeThroughTheText) {
+  SummaryJson summary;
+  summary.set("cell_height", 20.0);
+  summary.set("steps", std::int64_t{20});
+  const std::string text = summary.to_string();
+  EXPECT_EQ(text, "{\n  \"cell_height\": 20.0,\n  \"steps\": 20\n}\n");
+  const SummaryJson read = SummaryJson::parse(text, "text");
+  EXPECT_EQ(std::get<double>(*read.find("cell_height")), 20.0);
+  EXPECT_EQ(std::get<std::int64_t>(*read.find("steps")), 20);
+}
+
+TEST(SummaryJson, WritesBytesThatAreNotUtf8AsReplacementCharacters) {
+  SummaryJson summary;
+  summary.set("label", std::string("a\xff" "b"));
+  EXPECT_EQ(summary.to_string(), "{\n  \"label\": \"a\xef\xbf\xbd" "b\"\n}\n");
+}
+
 TEST_F(JsonTest, WritesAtomicallyAndReadsNumbersBack) {
   SummaryJson summary;
   summary.set("inertial_number", 0.1);
@@ -118,6 +135,24 @@ TEST(SummaryJsonParse, AcceptsJsonEscapesAndWhitespace) {
   EXPECT_EQ(std::get<std::int64_t>(*parsed.find("z")), 0);
   EXPECT_EQ(std::get<double>(*parsed.find("e")), 1e-5);
   EXPECT_TRUE(SummaryJson::parse("{}", "text").entries().empty());
+}
+
+TEST(SummaryJsonParse, IntegersBeyondInt64BecomeDoubles) {
+  const SummaryJson parsed = SummaryJson::parse(
+      "{\"max\": 9223372036854775807, \"min\": -9223372036854775808,"
+      " \"big\": 9223372036854775808}",
+      "text");
+  EXPECT_EQ(std::get<std::int64_t>(*parsed.find("max")), std::numeric_limits<std::int64_t>::max());
+  EXPECT_EQ(std::get<std::int64_t>(*parsed.find("min")), std::numeric_limits<std::int64_t>::min());
+  EXPECT_EQ(std::get<double>(*parsed.find("big")), 9223372036854775808.0);
+}
+
+TEST(SummaryJsonParse, ARepeatedKeyKeepsItsFirstPlaceAndItsLastValue) {
+  const SummaryJson parsed = SummaryJson::parse("{\"a\": 1, \"b\": 2, \"a\": 3}", "text");
+  ASSERT_EQ(parsed.entries().size(), 2u);
+  EXPECT_EQ(parsed.entries()[0].first, "a");
+  EXPECT_EQ(std::get<std::int64_t>(parsed.entries()[0].second), 3);
+  EXPECT_EQ(parsed.entries()[1].first, "b");
 }
 
 TEST(SummaryJsonParse, RefusesWhatIsNotAFlatObjectWithClearMessages) {
