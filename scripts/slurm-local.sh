@@ -12,6 +12,7 @@
 #
 # Everything lives in STATE_DIR (slurm.conf, state, spool, logs, pid files); /etc/slurm is not
 # touched, so SLURM's commands need `export SLURM_CONF=STATE_DIR/slurm.conf` (start prints it).
+# `start` gives up after 30 s (SLURM_LOCAL_START_SECONDS) from its first daemon to its first job.
 # The node is this machine under its own name (hostname -s), with nproc CPUs and half its memory;
 # no accounting daemon (Snakemake then reads job states from scontrol, which keeps finished jobs
 # for an hour, MinJobAge), and no cgroup plugins, the choice that works inside containers.
@@ -30,7 +31,9 @@ fi
 state="$(cd "$2" && pwd)"
 conf="$state/slurm.conf"
 export SLURM_CONF="$conf"
-START_SECONDS=30  # the whole of `start`, daemons to first job, before it gives up with status 3
+# The whole of `start`, daemons to first job, before it gives up with status 3.
+START_SECONDS="${SLURM_LOCAL_START_SECONDS:-30}"
+[[ "$START_SECONDS" =~ ^[0-9]+$ ]] || { echo "slurm-local: SLURM_LOCAL_START_SECONDS=$START_SECONDS: not a number of seconds" >&2; exit 2; }
 
 say() { echo "slurm-local: $*" >&2; }
 
@@ -124,12 +127,19 @@ do_start() {
   local ctld slurmd
   ctld="$(pid_of "$state/slurmctld.pid" slurmctld)" || ctld=""
   slurmd="$(pid_of "$state/slurmd.pid" slurmd)" || slurmd=""
-  if [[ -n "$ctld" && -n "$slurmd" && "$(node_state)" == idle ]]; then
-    say "already running from $state (slurmctld $ctld, slurmd $slurmd)"
-    echo "export SLURM_CONF=$conf"
-    return 0
+  if [[ -n "$ctld" && -n "$slurmd" ]]; then
+    # Started before from this STATE_DIR: leave it (and its jobs) alone if the node answers.
+    local now
+    now="$(node_state)" || now=""
+    case "$now" in
+      idle | mix* | alloc* | comp*)
+        say "already running from $state (slurmctld $ctld, slurmd $slurmd; node $now)"
+        echo "export SLURM_CONF=$conf"
+        return 0 ;;
+    esac
+    give_up "the cluster started before from $state does not answer (node state: ${now:-none}); stopped it, run start again"
   fi
-  [[ -z "$ctld$slurmd" ]] || give_up "a half-started cluster is in $state (stop it first)"
+  [[ -z "$ctld$slurmd" ]] || give_up "only half of the cluster started before from $state is running; stopped it, run start again"
   # Another cluster's daemons would hold SLURM's ports (6817, 6818): do not fight them.
   local other
   for other in slurmctld slurmd; do
@@ -204,6 +214,10 @@ EOF
   while :; do
     node="$(node_state)" || node=""
     [[ "$node" == idle ]] && break
+    # A node SLURM finds invalid or drains (memory, CPUs) does not come back by itself.
+    if [[ "$node" == inval || "$node" == drain* ]]; then
+      give_up "the node is $node: $(timeout 5 sinfo -h -N -o %E 2>/dev/null | head -n1)"
+    fi
     ((SECONDS < deadline)) || give_up "the node is not idle after ${START_SECONDS}s (state: ${node:-no answer from slurmctld})"
     pid_of "$state/slurmctld.pid" slurmctld >/dev/null || [[ ! -s "$state/slurmctld.pid" ]] ||
       give_up "slurmctld exited"

@@ -163,7 +163,7 @@ std::map<std::string, std::vector<double>> run_contents(const std::filesystem::p
 std::map<std::string, double> summary_without_timing(const std::filesystem::path& file) {
   auto m = io::SummaryJson::read_numbers(file);
   for (const char* k : {"wall_seconds", "particle_steps_per_second", "threads",
-                        "analysis_wall_seconds", "analysis_cost_fraction"})
+                        "analysis_wall_seconds", "analysis_cost_fraction", "transient_wall_fraction"})
     m.erase(k);
   return m;
 }

@@ -38,7 +38,7 @@ bool same(const T& a, const T& b) {
 
 // Written out field by field, independently of the schema table, so a field the table forgets
 // shows up here. Update it (and kKeyCount) together with scene_config.h.
-constexpr std::size_t kKeyCount = 35;
+constexpr std::size_t kKeyCount = 38;
 #define EXPECT_SAME_FIELD(field) EXPECT_TRUE(same(a.field, b.field)) << #field
 void expect_identical(const SceneConfig& a, const SceneConfig& b) {
   EXPECT_SAME_FIELD(grains.diameter);
@@ -76,6 +76,9 @@ void expect_identical(const SceneConfig& a, const SceneConfig& b) {
   EXPECT_SAME_FIELD(analysis.fit_from);
   EXPECT_SAME_FIELD(analysis.bin_width);
   EXPECT_SAME_FIELD(analysis.self_pairs);
+  EXPECT_SAME_FIELD(analysis.jamming_threshold);
+  EXPECT_SAME_FIELD(analysis.pair_weight);
+  EXPECT_SAME_FIELD(analysis.pair_distance);
 }
 #undef EXPECT_SAME_FIELD
 
@@ -487,7 +490,7 @@ SceneConfig every_key_changed() {
   config.output.frame_interval = 0.125;
   config.output.checkpoint_minutes = 0.05;
   config.output.observable_interval = 3.0;
-  config.analysis = {false, false, 250, 0.5, 0.025, false};
+  config.analysis = {false, false, 250, 0.5, 0.025, false, "touching", "count", "contact"};
   return config;
 }
 

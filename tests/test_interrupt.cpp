@@ -52,7 +52,8 @@ int wait_status(pid_t pid) {
 
 std::map<std::string, double> without_timing(const std::filesystem::path& f) {
   auto m = io::SummaryJson::read_numbers(f);
-  for (const char* k : {"wall_seconds", "particle_steps_per_second", "analysis_wall_seconds", "analysis_cost_fraction"})
+  for (const char* k : {"wall_seconds", "particle_steps_per_second", "analysis_wall_seconds", "analysis_cost_fraction",
+                        "transient_wall_fraction"})
     m.erase(k);
   return m;
 }

@@ -276,14 +276,26 @@ void PairCorrelationAccumulator::summarise(std::size_t first, std::size_t last,
 double PairCorrelationAccumulator::size_of(const std::vector<std::int64_t>& all,
                                            const std::vector<std::int64_t>& same,
                                            std::int64_t self_all, std::int64_t self_same) const {
-  std::vector<double> centre(bins_), g(bins_);
+  auto weight = [&](std::int64_t a, std::int64_t s) {
+    if (options_.weight == PairWeight::Count) return static_cast<double>(s);
+    return a > 0 ? static_cast<double>(s) / static_cast<double>(a) : 0.0;
+  };
+  // The centres are stored before use, so no fused multiply-add joins them to the sums: l is
+  // the same bits on every path that computes it.
+  std::vector<double> centre(bins_), w(bins_);
   for (std::int32_t b = 0; b < bins_; ++b) {
     centre[b] = (b + 0.5) * options_.bin_width;
-    g[b] = all[b] > 0 ? static_cast<double>(same[b]) / static_cast<double>(all[b]) : 0.0;
+    w[b] = weight(all[b], same[b]);
   }
-  const double self_g =
-      self_all > 0 ? static_cast<double>(self_same) / static_cast<double>(self_all) : 0.0;
-  return vortex_size(centre, g, self_g);
+  const double self_w = weight(self_all, self_same);
+  if (options_.distance == PairDistance::Centres) return vortex_size(centre, w, self_w);
+  // Contact: r = rho - d, so l averages the centre distance rho itself (0 for the self bin).
+  double weighted = 0.0, total = self_w;
+  for (std::int32_t b = 0; b < bins_; ++b) {
+    weighted += centre[b] * w[b];
+    total += w[b];
+  }
+  return total > 0.0 ? weighted / total : kNaN;
 }
 
 PairCorrelationResult PairCorrelationAccumulator::result() const {
@@ -301,7 +313,7 @@ PairCorrelationResult PairCorrelationAccumulator::result() const {
   out.self_g = out.self_all > 0
                    ? static_cast<double>(out.self_same) / static_cast<double>(out.self_all)
                    : 0.0;
-  out.vortex_size = vortex_size(out.bin_centre, out.g, out.self_g);
+  out.vortex_size = size_of(out.all_pairs, out.same_pairs, out.self_all, out.self_same);
 
   std::vector<std::int64_t> all, same;
   std::int64_t self_all = 0, self_same = 0;
@@ -350,6 +362,7 @@ void PairCorrelationAccumulator::save(std::map<std::string, std::vector<double>>
                                       const std::string& prefix) const {
   ints[prefix + "layout"] = {bins_, options_.blocks, options_.expected_snapshots,
                              options_.self_pairs ? 1 : 0};
+  // The weight and distance readings change only l's formula, not the counts: not in the layout.
   ints[prefix + "snapshots"] = {snapshots_};
   ints[prefix + "block_snapshots"] = block_snapshots_;
   ints[prefix + "all_pairs"] = block_all_;

@@ -29,10 +29,19 @@
 
 namespace shearcell {
 
+/// How l weighs the bins: by g (the probability that two grains at r share a vortex, the default)
+/// or by the same-vortex pair count itself (the mean distance of same-vortex pairs).
+enum class PairWeight { Probability, Count };
+/// What r is in l = sum (r + d) w / sum w: the centre distance (the default), or the gap from
+/// contact, centre distance - d, so that r + d is the centre distance.
+enum class PairDistance { Centres, Contact };
+
 struct PairCorrelationOptions {
   double r_max = 0.0;                     ///< largest distance binned, in d (half the smaller side)
   double bin_width = 0.1;                 ///< in d
   bool self_pairs = true;                 ///< count the r = 0 self bin
+  PairWeight weight = PairWeight::Probability;
+  PairDistance distance = PairDistance::Centres;
   std::int64_t expected_snapshots = 100;  ///< sets the snapshot blocks of the standard error
   std::int64_t blocks = 10;
 };
@@ -68,7 +77,8 @@ class PairCorrelationAccumulator {
   PairCorrelationResult result() const;
 
   /// l = (sum_b (r_b + d) g_b + d self_g) / (sum_b g_b + self_g), d = 1; pass self_g = 0 to leave
-  /// the self bin out. NaN when the denominator is 0.
+  /// the self bin out. NaN when the denominator is 0. The default reading; result() applies the
+  /// options' weight and distance.
   static double vortex_size(std::span<const double> bin_centre, std::span<const double> g,
                             double self_g);
 

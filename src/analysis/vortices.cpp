@@ -30,10 +30,14 @@ int mate_slot(const PeriodicTriangulation& triangulation, std::int32_t triangle,
 std::size_t VortexDetector::detect(std::span<const double> x, std::span<const double> y,
                                    std::span<const double> vx, std::span<const double> vy,
                                    const LeesEdwardsBox& box,
-                                   const PeriodicTriangulation& triangulation) {
+                                   const PeriodicTriangulation& triangulation,
+                                   std::span<const double> touching_radius) {
   const std::size_t grains = x.size();
   if (y.size() != grains || vx.size() != grains || vy.size() != grains) {
     throw std::invalid_argument("vortices: x, y, vx, vy must have one entry per grain");
+  }
+  if (!touching_radius.empty() && touching_radius.size() != grains) {
+    throw std::invalid_argument("vortices: touching_radius must have one entry per grain");
   }
   const std::size_t triangles = triangulation.size();
   if (triangulation.neighbors.size() != triangles) {
@@ -46,8 +50,8 @@ std::size_t VortexDetector::detect(std::span<const double> x, std::span<const do
 
   // NaN marks a slot no edge has reached; it compares false, so such a triangle is never jammed.
   slot_velocity_.assign(3 * triangles, std::numeric_limits<double>::quiet_NaN());
-  double velocity_sum = 0.0;
-  std::size_t edges = 0;
+  double velocity_sum = 0.0;  // over the edges that set the threshold
+  std::size_t edges = 0, threshold_edges = 0;
   for (std::int32_t t = 0; t < triangle_count; ++t) {
     const auto& vertices = triangulation.triangles[t];
     for (const std::int32_t v : vertices) {
@@ -87,12 +91,21 @@ std::size_t VortexDetector::detect(std::span<const double> x, std::span<const do
                                  : 0.0;
       slot_velocity_[3 * static_cast<std::size_t>(t) + k] = normal_velocity;
       if (mate >= 0) slot_velocity_[3 * static_cast<std::size_t>(other) + mate] = normal_velocity;
-      velocity_sum += normal_velocity;
+      if (touching_radius.empty()) {
+        velocity_sum += normal_velocity;
+        ++threshold_edges;
+      } else {
+        const double contact = touching_radius[a] + touching_radius[b];
+        if (distance_squared < contact * contact) {
+          velocity_sum += normal_velocity;
+          ++threshold_edges;
+        }
+      }
       ++edges;
     }
   }
   edge_count_ = edges;
-  mean_normal_velocity_ = edges > 0 ? velocity_sum / static_cast<double>(edges) : 0.0;
+  mean_normal_velocity_ = threshold_edges > 0 ? velocity_sum / static_cast<double>(threshold_edges) : 0.0;
 
   jammed_.resize(triangles);
   const double threshold = mean_normal_velocity_;

@@ -44,9 +44,14 @@ class VortexDetector {
   /// (positions in the cell, velocities in the lab frame: the box's shear rate corrects pairs
   /// across the y boundary). std::invalid_argument on mismatched sizes or an inconsistent
   /// triangulation.
+  ///
+  /// `touching_radius`, when given (one radius per grain), sets the jamming threshold to the mean
+  /// over the Delaunay edges whose grains touch (centre distance below the sum of radii) instead of
+  /// over all edges: the paper's "all pairs of neighbouring grains" read as contacts.
   std::size_t detect(std::span<const double> x, std::span<const double> y,
                      std::span<const double> vx, std::span<const double> vy,
-                     const LeesEdwardsBox& box, const PeriodicTriangulation& triangulation);
+                     const LeesEdwardsBox& box, const PeriodicTriangulation& triangulation,
+                     std::span<const double> touching_radius = {});
 
   /// The clustering step alone: vortices of the given jammed triangles (nonzero = jammed) of
   /// `triangulation` over grains 0..grain_count-1. detect() ends with it; exposed for tests and for
@@ -70,7 +75,8 @@ class VortexDetector {
   std::span<const std::uint8_t> jammed() const { return jammed_; }
   /// Per triangle slot 3 t + k: relative normal velocity of the edge opposite vertex k of t.
   std::span<const double> edge_normal_velocity() const { return slot_velocity_; }
-  /// Mean relative normal velocity over all edges (each once), in d / t_i: the jamming threshold.
+  /// The jamming threshold, in d / t_i: the mean relative normal velocity over all edges (each
+  /// once), or over the touching ones when detect() was given radii.
   double mean_normal_velocity() const { return mean_normal_velocity_; }
   std::size_t edge_count() const { return edge_count_; }
   std::size_t jammed_count() const { return jammed_count_; }

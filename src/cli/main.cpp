@@ -1,6 +1,6 @@
 // shearcell: the command line of INTERFACE.md.
 //   shearcell run CONFIG.toml [--out DIR] [--set SECTION.KEY=VALUE]... [--threads N] [--resume] [--quiet]
-//   shearcell analyze DIR [--set analysis.KEY=VALUE]...
+//   shearcell analyze DIR [--set analysis.KEY=VALUE]... [--summary FILE.json]
 //   shearcell info FILE.h5
 //   shearcell check CONFIG.toml [--set SECTION.KEY=VALUE]...
 // Exit status: 0 success, 2 bad input (one message on stderr), 1 failure while running.
@@ -50,6 +50,9 @@ int run_main(int argc, char** argv) {
   analyze->add_option("dir", analyze_dir, "run directory")->required();
   analyze->add_option("--set", analyze_overrides, "override an analysis key: analysis.KEY=VALUE");
   analyze->add_flag("--quiet", quiet, "no progress on stderr");
+  std::string analyze_summary;
+  analyze->add_option("--summary", analyze_summary,
+                      "write the results to this JSON file only (run.h5 and summary.json untouched)");
 
   std::string check_path;
   std::vector<std::string> check_overrides;
@@ -89,7 +92,7 @@ int run_main(int argc, char** argv) {
     for (const auto& o : analyze_overrides)
       if (o.rfind("analysis.", 0) != 0)
         throw shearcell::InputError("--set " + o + ": analyze takes only analysis.* keys");
-    return shearcell::analyze_run(analyze_dir, analyze_overrides, quiet);
+    return shearcell::analyze_run(analyze_dir, analyze_overrides, quiet, analyze_summary);
   }
   if (*check) {
     const shearcell::Scene scene = shearcell::resolve_scene(shearcell::load_config(check_path, check_overrides));

@@ -139,6 +139,15 @@ std::vector<KeySpec> make_keys() {
            "g(r) bin width, in mean diameters"),
       boolean(SHEARCELL_KEY(analysis, self_pairs),
               "g(r) counts a grain with itself (r = 0) when it is in a vortex"),
+      choice(SHEARCELL_KEY(analysis, jamming_threshold), {"all_edges", "touching"},
+             "a triangle is jammed below the mean relative normal velocity over all Delaunay "
+             "edges, or over the edges whose grains touch"),
+      choice(SHEARCELL_KEY(analysis, pair_weight), {"probability", "count"},
+             "l weighs the distances by g(r) (same-vortex pairs over all pairs at r) or by the "
+             "same-vortex pair count"),
+      choice(SHEARCELL_KEY(analysis, pair_distance), {"centres", "contact"},
+             "r in l = sum (r + d) w / sum w: the centre distance, or the gap from contact (centre "
+             "distance - d)"),
   };
 }
 

@@ -14,7 +14,8 @@
 
 namespace shearcell {
 
-int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>& overrides, bool quiet) {
+int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>& overrides, bool quiet,
+                const std::filesystem::path& summary_path) {
   namespace fs = std::filesystem;
   if (!fs::is_directory(dir)) throw InputError("analyze " + dir.string() + ": not a directory");
   if (!fs::exists(dir / "config.toml") || !fs::exists(dir / "run.h5"))
@@ -47,7 +48,11 @@ int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>
       for (std::size_t k = 0; k < chosen.size(); ++k) {
         const io::H5mdFrame f = reader.read_frame(chosen[k]);
         const LeesEdwardsBox box = box_of(f);
-        if (!vortices) vortices = std::make_unique<VortexAnalysis>(c, box_of(reader.read_frame(0)));
+        if (!vortices) {
+          std::vector<double> radius = reader.diameters();
+          for (double& r : radius) r = 0.5 * r / u.length;
+          vortices = std::make_unique<VortexAnalysis>(c, box_of(reader.read_frame(0)), radius);
+        }
         vortices->add(scaled(f.x, u.length), scaled(f.y, u.length), scaled(f.vx, u.velocity()),
                       scaled(f.vy, u.velocity()), box, f.step, chosen[k]);
         if (!quiet) std::fprintf(stderr, "[analyze] vortices: snapshot %zu / %zu\r", k + 1, chosen.size());
@@ -74,10 +79,18 @@ int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>
       msd = acc.result();
     }
   }
+  if (!summary_path.empty()) {
+    io::SummaryJson summary;
+    report_analysis(msd, vortices.get(), scene.shear_rate, u, summary, nullptr);
+    summary.set("analysis_source", std::string("frames (shearcell analyze)"));
+    summary.set("analysis_frames", frames);
+    summary.write_atomically(summary_path);
+    return 0;
+  }
   io::SummaryJson summary =
       fs::exists(dir / "summary.json") ? io::SummaryJson::read(dir / "summary.json") : io::SummaryJson{};
   io::H5mdWriter writer = io::H5mdWriter::open_for_append(dir / "run.h5", scene.grain_count);
-  report_analysis(msd, vortices.get(), scene.shear_rate, u, summary, writer);
+  report_analysis(msd, vortices.get(), scene.shear_rate, u, summary, &writer);
   summary.set("analysis_source", std::string("frames (shearcell analyze)"));
   summary.set("analysis_frames", frames);
   writer.flush();

@@ -1,5 +1,6 @@
 #include "src/engine/online_analysis.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "src/engine/snapshot_schedule.h"
@@ -14,20 +15,33 @@ PairCorrelationOptions pair_options(const SceneConfig& c, const LeesEdwardsBox& 
   o.r_max = 0.49 * std::min(box.length, box.height);
   o.bin_width = c.analysis.bin_width;
   o.self_pairs = c.analysis.self_pairs;
+  o.weight = c.analysis.pair_weight == "count" ? PairWeight::Count : PairWeight::Probability;
+  o.distance = c.analysis.pair_distance == "contact" ? PairDistance::Contact : PairDistance::Centres;
   o.expected_snapshots = c.analysis.snapshots;
   return o;
 }
 
 }  // namespace
 
-VortexAnalysis::VortexAnalysis(const SceneConfig& config, const LeesEdwardsBox& box_at_start)
-    : pair_correlation(pair_options(config, box_at_start)) {}
+std::vector<double> radius_by_id(const Simulation& sim) {
+  const Grains& g = sim.grains;
+  std::vector<double> r(g.size());
+  for (std::size_t k = 0; k < g.size(); ++k) r[static_cast<std::size_t>(g.id[k])] = g.radius[k];
+  return r;
+}
+
+VortexAnalysis::VortexAnalysis(const SceneConfig& config, const LeesEdwardsBox& box_at_start,
+                               std::span<const double> radius_by_id)
+    : pair_correlation(pair_options(config, box_at_start)) {
+  if (config.analysis.jamming_threshold == "touching")
+    touching_radius_ = std::vector<double>(radius_by_id.begin(), radius_by_id.end());
+}
 
 void VortexAnalysis::add(std::span<const double> x, std::span<const double> y, std::span<const double> vx,
                          std::span<const double> vy, const LeesEdwardsBox& box, std::int64_t step,
                          std::int64_t frame) {
   const PeriodicTriangulation& t = delaunay_.triangulate(x, y, box);
-  detector_.detect(x, y, vx, vy, box, t);
+  detector_.detect(x, y, vx, vy, box, t, touching_radius_);
   statistics.add(detector_);
   pair_correlation.add_snapshot(x, y, box, detector_.vortex_sets());
   const auto grain_label = detector_.grain_label();
@@ -36,7 +50,7 @@ void VortexAnalysis::add(std::span<const double> x, std::span<const double> y, s
   label_frames.push_back(frame);
 }
 
-OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim) : scene_(scene) {
+OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim) : scene_(scene), sim_(sim) {
   const SceneConfig& c = scene.config;
   const std::size_t n = sim.grains.size();
   if (c.analysis.msd) {
@@ -48,7 +62,7 @@ OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim) : scen
     msd_.emplace(n, o);
   }
   start_box_ = sim.box;
-  if (c.analysis.vortices) vortices_ = std::make_unique<VortexAnalysis>(c, start_box_);
+  if (c.analysis.vortices) vortices_ = std::make_unique<VortexAnalysis>(c, start_box_, radius_by_id(sim));
 }
 
 void OnlineAnalysis::start(const Simulation& sim) {
@@ -115,11 +129,11 @@ void OnlineAnalysis::after_step(const Simulation& sim) {
 void OnlineAnalysis::report(io::SummaryJson& summary, io::H5mdWriter& writer) const {
   std::optional<MsdResult> msd;
   if (msd_) msd = msd_->result();
-  report_analysis(msd, vortices_.get(), scene_.shear_rate, scene_.units, summary, writer);
+  report_analysis(msd, vortices_.get(), scene_.shear_rate, scene_.units, summary, &writer);
 }
 
 void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* vortices, double shear_rate,
-                     const UserUnits& units, io::SummaryJson& summary, io::H5mdWriter& writer) {
+                     const UserUnits& units, io::SummaryJson& summary, io::H5mdWriter* writer) {
   double d = NAN, d_err = NAN;
   if (msd) {
     d = msd->diffusivity;
@@ -138,9 +152,9 @@ void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* 
       lag[k] = msd->lag_time[k] * units.time;
       value[k] = msd->msd[k] * units.length * units.length;
     }
-    writer.write_analysis_array("msd/lag_time", lag, {lag.size()},
+    if (writer) writer->write_analysis_array("msd/lag_time", lag, {lag.size()},
                                 {{"unit", std::string("user time (t_i = d sqrt(rho/P) inside)")}});
-    writer.write_analysis_array(
+    if (writer) writer->write_analysis_array(
         "msd/value", value, {value.size()},
         {{"definition", std::string("<(dy - <dy>)^2> over grains and time origins, own y motion, "
                                     "centre-of-mass displacement removed")},
@@ -153,6 +167,14 @@ void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* 
     summary.set("vortex_size", l);
     summary.set("vortex_size_err", l_err);
     summary.set("vortex_self_pairs", vortices->pair_correlation.options().self_pairs);
+    summary.set("vortex_jamming_threshold", std::string(vortices->touching() ? "touching" : "all_edges"));
+    summary.set("vortex_pair_weight", std::string(vortices->pair_correlation.options().weight == PairWeight::Count
+                                                      ? "count"
+                                                      : "probability"));
+    summary.set("vortex_pair_distance", std::string(vortices->pair_correlation.options().distance ==
+                                                            PairDistance::Contact
+                                                        ? "contact"
+                                                        : "centres"));
     summary.set("vortex_snapshots", vortices->statistics.snapshots());
     summary.set("vortex_count", vortices->statistics.mean_vortex_count());
     summary.set("vortex_fraction_of_grains", vortices->statistics.mean_fraction_in_vortices());
@@ -171,26 +193,26 @@ void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* 
                              {"vortex_size_over_d", l},
                              {"definition", std::string("g(r): probability that two grains at distance r are in "
                                                         "the same vortex; l = sum (r + d) g / sum g")}};
-    writer.write_analysis_array("pair_correlation/r", r, {r.size()}, a);
-    writer.write_analysis_array("pair_correlation/g", g.g, {g.g.size()}, a);
-    writer.write_analysis_array("pair_correlation/all_pairs", all, {all.size()});
-    writer.write_analysis_array("pair_correlation/same_vortex_pairs", same, {same.size()});
+    if (writer) writer->write_analysis_array("pair_correlation/r", r, {r.size()}, a);
+    if (writer) writer->write_analysis_array("pair_correlation/g", g.g, {g.g.size()}, a);
+    if (writer) writer->write_analysis_array("pair_correlation/all_pairs", all, {all.size()});
+    if (writer) writer->write_analysis_array("pair_correlation/same_vortex_pairs", same, {same.size()});
     const auto h = vortices->statistics.size_histogram();
-    std::vector<double> hist(h.begin(), h.end());
-    if (hist.empty()) hist.push_back(0.0);
-    writer.write_analysis_array("vortices/size_histogram", hist, {hist.size()},
+    std::vector<double> hist(std::max<std::size_t>(h.size(), 1), 0.0);  // one entry at least
+    std::copy(h.begin(), h.end(), hist.begin());
+    if (writer) writer->write_analysis_array("vortices/size_histogram", hist, {hist.size()},
                                 {{"definition", std::string("entry s: vortices of s grains, summed over snapshots")}});
     const std::size_t snapshots = vortices->label_steps.size();
     if (snapshots > 0) {
       const std::size_t grains = vortices->labels.size() / snapshots;
-      writer.write_analysis_integers(
+      if (writer) writer->write_analysis_integers(
           "vortices/labels", vortices->labels, {snapshots, grains},
           {{"definition", std::string("per snapshot (row) and grain in id order: the label of the largest vortex "
                                       "holding the grain (0 the largest, by size then grain list), -1 outside "
                                       "any vortex")}});
-      writer.write_analysis_integers("vortices/label_steps", vortices->label_steps, {snapshots},
+      if (writer) writer->write_analysis_integers("vortices/label_steps", vortices->label_steps, {snapshots},
                                      {{"definition", std::string("step of each snapshot")}});
-      writer.write_analysis_integers(
+      if (writer) writer->write_analysis_integers(
           "vortices/label_frames", vortices->label_frames, {snapshots},
           {{"definition", std::string("index of each snapshot among /particles/grains frames, -1 if none")}});
     }

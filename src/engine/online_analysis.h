@@ -21,11 +21,14 @@ namespace shearcell {
 /// One snapshot's vortices into the running statistics (shared by the online and offline paths).
 class VortexAnalysis {
  public:
-  VortexAnalysis(const SceneConfig& config, const LeesEdwardsBox& box_at_start);
+  /// radius_by_id: the grains' radii in d, needed when analysis.jamming_threshold is "touching".
+  VortexAnalysis(const SceneConfig& config, const LeesEdwardsBox& box_at_start,
+                 std::span<const double> radius_by_id);
   /// `step` and `frame` (the snapshot's index among the saved frames, -1 when it is none) name
   /// the snapshot in the labels written to run.h5.
   void add(std::span<const double> x, std::span<const double> y, std::span<const double> vx,
            std::span<const double> vy, const LeesEdwardsBox& box, std::int64_t step, std::int64_t frame);
+  bool touching() const { return !touching_radius_.empty(); }
   VortexStatistics statistics;
   PairCorrelationAccumulator pair_correlation;
   /// Per snapshot, per grain in id order: its vortex label (0 the largest), -1 outside any vortex;
@@ -35,11 +38,16 @@ class VortexAnalysis {
  private:
   PeriodicDelaunay delaunay_;
   VortexDetector detector_;
+  std::vector<double> touching_radius_;  ///< by id; empty: the threshold is over all edges
 };
 
-/// Writes the MSD and vortex results (summary keys and /analysis arrays), for either path.
+/// The grains' radii (d) in id order.
+std::vector<double> radius_by_id(const Simulation& sim);
+
+/// Writes the MSD and vortex results (summary keys, and /analysis arrays when `writer` is given),
+/// for either path.
 void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* vortices, double shear_rate,
-                     const UserUnits& units, io::SummaryJson& summary, io::H5mdWriter& writer);
+                     const UserUnits& units, io::SummaryJson& summary, io::H5mdWriter* writer);
 
 class OnlineAnalysis {
  public:
@@ -60,7 +68,7 @@ class OnlineAnalysis {
     a.real("analysis/start_length", start_box_.length);
     a.real("analysis/start_height", start_box_.height);
     if constexpr (A::kLoading) {
-      if (vortices_) vortices_ = std::make_unique<VortexAnalysis>(scene_.config, start_box_);
+      if (vortices_) vortices_ = std::make_unique<VortexAnalysis>(scene_.config, start_box_, radius_by_id(sim_));
       const auto* data = a.data();
       if (msd_) msd_->load(data->reals, data->integers, "analysis/msd/");
       if (vortices_) {
@@ -87,6 +95,7 @@ class OnlineAnalysis {
  private:
   void gather_by_id(const Simulation& sim);
   const Scene& scene_;
+  const Simulation& sim_;
   std::optional<MsdAccumulator> msd_;
   std::unique_ptr<VortexAnalysis> vortices_;
   std::int64_t start_step_ = 0;
