@@ -35,6 +35,8 @@ binary="${SHEARCELL:-$root/build/release/shearcell}"
 if [[ -z "${SHEARCELL:-}" ]]; then
   (cd "$root" && cmake --preset release > /dev/null && cmake --build --preset release --target shearcell > /dev/null)
 fi
+[[ -x "$binary" ]] || { echo "sweep.sh: $binary: no shearcell binary (build it, or set SHEARCELL)" >&2; exit 2; }
+binary="$(cd "$(dirname "$binary")" && pwd)/$(basename "$binary")"  # Snakemake runs in DIR
 export SHEARCELL="$binary"
 python=/usr/bin/python3
 sweep_abs="$(cd "$(dirname "$sweep")" && pwd)/$(basename "$sweep")"

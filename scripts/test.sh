@@ -3,7 +3,7 @@
 # suite. The README's second command.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-./scripts/install-deps.sh
+./scripts/install-deps.sh --with-workflow
 cmake --preset release > /dev/null
 cmake --build --preset release
 ctest --preset release

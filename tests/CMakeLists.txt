@@ -44,3 +44,13 @@ if(SHEARCELL_WITH_CGAL)
     target_link_libraries(${SHEARCELL_LAST_TEST} PRIVATE CGAL::CGAL)
   endforeach()
 endif()
+
+# The sweep workflow (Python, Snakemake): tests/workflow, run by pytest against the built engine.
+find_program(SHEARCELL_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(SHEARCELL_PYTHON)
+  add_test(NAME workflow.pytest
+           COMMAND ${SHEARCELL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/workflow
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(workflow.pytest PROPERTIES LABELS default TIMEOUT 900
+                       ENVIRONMENT "SHEARCELL=$<TARGET_FILE:shearcell>")
+endif()
