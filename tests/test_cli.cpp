@@ -8,6 +8,7 @@
 
 #include "cli_helpers.h"
 #include "kernels/pair_forces.h"
+#include "src/engine/run_driver.h"
 #include "src/io/checkpoint_file.h"
 #include "src/io/h5md_writer.h"
 #include "src/io/summary_json.h"
@@ -312,6 +313,23 @@ fit_from = 0.05
     ASSERT_TRUE(s_on.count(key) && s_off.count(key)) << key;
     EXPECT_EQ(s_on.at(key), s_off.at(key)) << key;
   }
+}
+
+}  // namespace
+}  // namespace shearcell
+
+namespace shearcell {
+namespace {
+
+TEST(Cli, AutomaticThreadRuleIsTheDocumentedOne) {
+  // INTERFACE.md states the rule of run.threads = 0; the constant the engine uses must be it.
+  const std::string doc = testing::read_text(std::filesystem::path(SHEARCELL_SOURCE_DIR) / "INTERFACE.md");
+  const std::string grains = std::to_string(kGrainsPerAutomaticThread);
+  const std::string written = grains.substr(0, grains.size() - 3) + "," + grains.substr(grains.size() - 3);
+  EXPECT_NE(doc.find("at most one per " + written + " grains"), std::string::npos) << written;
+  EXPECT_EQ(automatic_thread_count(kGrainsPerAutomaticThread - 1, 8), 1);
+  EXPECT_EQ(automatic_thread_count(2 * kGrainsPerAutomaticThread, 8), 2);
+  EXPECT_EQ(automatic_thread_count(100 * kGrainsPerAutomaticThread, 2), 2);
 }
 
 }  // namespace

@@ -41,8 +41,8 @@ TOP_LEVEL = {"sweep", "set", "cross", "tiers", "cost", "workflow"}
 COST_KEYS = {
     # Particle-steps per second of one thread, frictional and frictionless scenes; measured on the
     # machine of docs/performance.md (single-thread runs side by side, small and mid-size cells).
-    "frictional_rate": 6.0e7,
-    "frictionless_rate": 6.0e7,
+    "frictional_rate": 3.5e7,
+    "frictionless_rate": 5.5e7,
     # Strain the steady-state detection is expected to take, and the preparation time (t_i).
     "transient_strain": 4.0,
     "prepare_time": 60.0,

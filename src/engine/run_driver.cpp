@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -104,13 +105,7 @@ class RunDriver {
     const SceneConfig& c = scene_.config;
     int threads = options.threads > 0 ? options.threads : static_cast<int>(c.run.threads);
     if (threads == 0) {
-      // "Every core", but no more than one thread per 1,500 grains: below that a second thread
-      // can cost more than it saves, as each pass's launch, hand-overs and last unit (a few
-      // microseconds) weigh against a step of a few tens (docs/performance.md). On the
-      // machine of docs/performance.md, full step, two threads against one: in a busy hour 1.39x
-      // slower at N = 1,600, 1.15x slower at 2,500, even at 3,600, 1.18x faster at 6,400; in a
-      // quiet one 1.66x faster at 1,600; whole runs of 3,619 grains +20 % (medians).
-      threads = static_cast<int>(std::clamp<std::int64_t>(scene_.grain_count / 1500, 1, omp_get_num_procs()));
+      threads = automatic_thread_count(scene_.grain_count, omp_get_num_procs());
     }
     omp_set_num_threads(threads);
     threads_ = omp_get_max_threads();
@@ -716,6 +711,10 @@ int RunDriver::execute() {
 void install_stop_handlers() {
   std::signal(SIGINT, handle_stop_signal);
   std::signal(SIGTERM, handle_stop_signal);
+}
+
+int automatic_thread_count(std::int64_t grains, int cores) {
+  return static_cast<int>(std::clamp<std::int64_t>(grains / kGrainsPerAutomaticThread, 1, std::max(cores, 1)));
 }
 
 int run_scene(const SceneConfig& config, const RunOptions& options) {

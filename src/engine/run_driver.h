@@ -2,6 +2,7 @@
 // A run from config to summary: preparation (random placement, isotropic compression to P or to
 // the target packing), shear to steady state, the measured window, and the files of INTERFACE.md.
 // Checkpoints hold the whole state, so `--resume` continues bit for bit.
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -17,6 +18,13 @@ struct RunOptions {
   /// Stop after this many steps in this process, as if interrupted (tests of resume); < 0: never.
   long long stop_after_steps = -1;
 };
+
+/// `run.threads = 0` uses every core, but at most one thread per this many grains: below it each
+/// pass's launch, hand-overs and last unit (a few microseconds) weigh against a step of a few tens,
+/// and a second thread can cost more than it saves (FullStep/*/threads:2 against threads:1 in
+/// bench/bench_kernels.cpp; docs/performance.md, "Threads and N"). INTERFACE.md states it.
+inline constexpr std::int64_t kGrainsPerAutomaticThread = 1500;
+int automatic_thread_count(std::int64_t grains, int cores);
 
 /// Runs the scene; returns the exit status (0 done, 1 failure, 130/143 interrupted by
 /// SIGINT/SIGTERM after writing a checkpoint). Throws InputError for bad input before any work.

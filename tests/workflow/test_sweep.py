@@ -170,4 +170,4 @@ def test_cost_model_requests(tmp_path):
     assert tall.mem_mb > small.mem_mb
     assert slow.runtime_minutes > small.runtime_minutes
     assert len(sweep.points) == 11 * 4 * 2
-    assert {p.tier for p in sweep.points} == {"h20", "h30", "h60", "h60_slow", "h120", "h120_slow"}
+    assert {p.tier for p in sweep.points} == {"h20", "h30", "h60", "h60_slow", "h120", "h120_mid", "h120_slow"}
