@@ -149,7 +149,7 @@ def names(points: list[Point], limit: int | None = None) -> str:
     return ", ".join(listed)
 
 
-def missing_text(not_run: list[Point], no_value: list[Point], what: str, limit: int | None = None) -> str:
+def missing_text(not_run: list[Point], no_value: list[Point], what: str, limit: int | None = 12) -> str:
     """What a figure lacks: sweep points not run yet, done points without its value."""
     parts = []
     if not_run:
@@ -563,8 +563,10 @@ def main(argv: list[str]) -> int:
     entries.append(snapshots_figure(points, out))
     done = sum(p.done for p in points)
     lines = [f"# figures of {args.results}: {done} of {len(points)} sweep points done",
+             "# every sweep point not run yet: missing.txt (one per line)",
              "# file | what it shows | points drawn | missing"]
     lines += [f"{e.file} | {e.what} | {e.drawn} | {e.missing or 'nothing'}" for e in entries]
+    (out / "missing.txt").write_text("".join(f"{p.name}\n" for p in points if not p.done))
     tmp = out / "index.txt.tmp"
     tmp.write_text("\n".join(lines) + "\n")
     tmp.replace(out / "index.txt")
