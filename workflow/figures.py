@@ -386,14 +386,21 @@ def read_pair_correlation(p: Point):
         return None
 
 
-def pair_correlation_figure(points: list[Point], out: Path) -> Entry:
-    """Same-vortex g(r) against r/d for every I of the largest-H frictional runs (else frictionless)."""
-    usable = lambda p: read_pair_correlation(p) is not None  # noqa: E731
+def largest_h_selection(points: list[Point], usable):
+    """The friction to draw, its usable runs at the largest H that has any, that H, and the points
+    at that H or above that are not run yet or lack what the figure needs."""
     frictional = pick_friction(points, usable)
     runs, h = largest_h_runs(points, frictional, usable)
     same = [p for p in points if p.frictional == frictional]
     not_run = [p for p in same if not p.done and not p.H < h]
     no_value = [p for p in same if p.done and not p.H < h and not usable(p)]
+    return frictional, runs, h, not_run, no_value
+
+
+def pair_correlation_figure(points: list[Point], out: Path) -> Entry:
+    """Same-vortex g(r) against r/d for every I of the largest-H frictional runs (else frictionless)."""
+    usable = lambda p: read_pair_correlation(p) is not None  # noqa: E731
+    frictional, runs, h, not_run, no_value = largest_h_selection(points, usable)
     fig, ax = plt.subplots(figsize=(5.2, 4.2))
     col, rows = colours(p.I for p in points), []
     for p in runs:
@@ -482,11 +489,7 @@ def snapshot_panel(ax, p: Point, labels, frames) -> list[list]:
 def snapshots_figure(points: list[Point], out: Path) -> Entry:
     """Vortex snapshots at the highest and the lowest I of the largest-H frictional runs."""
     usable = lambda p: read_labels(p) is not None  # noqa: E731
-    frictional = pick_friction(points, usable)
-    runs, h = largest_h_runs(points, frictional, usable)
-    same = [p for p in points if p.frictional == frictional]
-    not_run = [p for p in same if not p.done and not p.H < h]
-    no_value = [p for p in same if p.done and not p.H < h and not usable(p)]
+    frictional, runs, h, not_run, no_value = largest_h_selection(points, usable)
     missing = missing_text(not_run, no_value, "vortex labels (/analysis/vortices/labels)")
     if not runs:
         for stale in ("snapshots.png", "snapshots.csv"):  # of an earlier call, when runs had labels
