@@ -1,0 +1,20 @@
+#include "src/engine/analysis_operation.h"
+
+namespace shearcell {
+
+void AnalysisOperation::start(const RunContext& run) {
+  const AnalysisConfig& c = run.scene.config.analysis;
+  if (!c.msd && !c.vortices) return;
+  analysis_ = std::make_unique<OnlineAnalysis>(run.scene, run.sim);
+  analysis_->start(run.sim);
+}
+
+void AnalysisOperation::after_step(const RunContext& run) {
+  if (analysis_) timed([&] { analysis_->after_step(run.sim); });
+}
+
+void AnalysisOperation::report(io::SummaryJson& summary, io::H5mdWriter& writer) {
+  if (analysis_) timed([&] { analysis_->report(summary, writer); });
+}
+
+}  // namespace shearcell

@@ -1,0 +1,86 @@
+#include "src/engine/checkpoint_operation.h"
+
+#include <bit>
+#include <cstdint>
+#include <stdexcept>
+#include <variant>
+
+#include "src/config/config_loader.h"
+#include "src/config/config_schema.h"
+#include "src/core/errors.h"
+
+namespace shearcell {
+namespace {
+
+std::string value_text(double v) { return config_schema::format_real(v, false); }
+std::string value_text(std::int64_t v) { return std::to_string(v); }
+std::string value_text(bool v) { return v ? "true" : "false"; }
+std::string value_text(const std::string& v) { return config_schema::quote_string(v); }
+template <class T>
+std::string value_text(const std::optional<T>& v) {
+  return v ? value_text(*v) : std::string("absent");
+}
+
+bool same(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+template <class T>
+bool same(const T& a, const T& b) {
+  return a == b;
+}
+template <class T>
+bool same(const std::optional<T>& a, const std::optional<T>& b) {
+  return a.has_value() == b.has_value() && (!a || same(*a, *b));
+}
+
+SceneConfig parse(const std::string& text, const char* what) {
+  try {
+    return parse_config(text, what);
+  } catch (const InputError& e) {
+    throw InputError(std::string("--resume: ") + what + " does not parse (" + e.what() + ")");
+  }
+}
+
+}  // namespace
+
+std::optional<std::string> first_config_difference(const std::string& checkpointed, const std::string& given) {
+  SceneConfig a = parse(checkpointed, "the checkpointed config");
+  SceneConfig b = parse(given, "the config");
+  for (const config_schema::KeySpec& key : config_schema::keys()) {
+    if (key.name == "run.threads") continue;
+    std::optional<std::string> difference;
+    std::visit(
+        [&](auto access) {
+          const auto& va = access(a);
+          const auto& vb = access(b);
+          if (!same(va, vb))
+            difference = std::string(key.name) + " (checkpoint has " + value_text(va) + ", the config gives " +
+                         value_text(vb) + ")";
+        },
+        key.field);
+    if (difference) return difference;
+  }
+  return std::nullopt;
+}
+
+void CheckpointOperation::write(const std::function<void(SavingArchive&)>& visit_all) {
+  io::CheckpointData data;
+  SavingArchive a(data);
+  visit_all(a);
+  write_checkpoint_atomically(path_, data);
+}
+
+void CheckpointOperation::load(const std::function<void(LoadingArchive&)>& visit_all) {
+  const io::CheckpointData data = io::read_checkpoint(path_);
+  const auto it = data.texts.find("config");
+  if (it == data.texts.end()) throw InputError(path_.string() + ": not a shearcell run checkpoint (no config)");
+  // The checkpointed run must be the same scene; only the thread count may change.
+  if (const auto difference = first_config_difference(it->second, config_text_))
+    throw InputError("--resume: the config differs from the checkpointed run's in " + *difference);
+  LoadingArchive a(data, path_.string());
+  try {
+    visit_all(a);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(path_.string() + ": corrupted or foreign checkpoint (" + e.what() + ")");
+  }
+}
+
+}  // namespace shearcell

@@ -1,0 +1,53 @@
+#pragma once
+// checkpoint.h5, written every `output.checkpoint_minutes` wall-clock minutes (checked where the
+// driver checks the wall clock), when the run stops early and at the end; and loaded on --resume,
+// after the checkpointed config is found to be the same scene (every key but run.threads).
+// What goes into it is each operation's visit(archive) (state_archive.h); this one adds the config.
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "src/engine/state_archive.h"
+#include "src/engine/trigger.h"
+#include "src/io/checkpoint_file.h"
+
+namespace shearcell {
+
+/// The first key (in the schema's order) whose value differs between two config texts, both
+/// parsed with the config loader, run.threads aside; nullopt when they are the same scene. The
+/// text names the key and both values. Throws InputError when either text does not parse.
+std::optional<std::string> first_config_difference(const std::string& checkpointed, const std::string& given);
+
+class CheckpointOperation {
+ public:
+  CheckpointOperation(std::filesystem::path path, std::string config_text, double checkpoint_minutes)
+      : path_(std::move(path)), config_text_(std::move(config_text)),
+        trigger_(Trigger::every_minutes(checkpoint_minutes)) {}
+
+  /// True when a checkpoint is due (the wall clock since the last one).
+  bool due(const Moment& now) const { return trigger_.due(now); }
+  /// The next checkpoint is one interval after `now` (the process started, or one was written).
+  void mark(const Moment& now) { trigger_.mark(now); }
+  /// Writes checkpoint.h5 atomically from `visit_all` (this operation's visit included).
+  void write(const std::function<void(SavingArchive&)>& visit_all);
+  /// Reads checkpoint.h5, checks that it is this scene's, and loads it through `visit_all`.
+  void load(const std::function<void(LoadingArchive&)>& visit_all);
+
+  const Trigger& trigger() const { return trigger_; }
+  const std::string& config_text() const { return config_text_; }
+  const std::filesystem::path& path() const { return path_; }
+
+  template <class A>
+  void visit(A& a) {
+    std::string text = config_text_;
+    a.text("config", text);  // loading: already compared with ours in load()
+  }
+
+ private:
+  std::filesystem::path path_;
+  std::string config_text_;
+  Trigger trigger_;
+};
+
+}  // namespace shearcell

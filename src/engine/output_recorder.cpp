@@ -1,0 +1,142 @@
+#include "src/engine/output_recorder.h"
+
+#include <fstream>
+#include <limits>
+
+#include "src/core/errors.h"
+#include "src/engine/snapshot_schedule.h"
+
+namespace shearcell {
+
+OutputRecorder::OutputRecorder(const RunContext& run)
+    : path_(run.options.out_dir / "run.h5"),
+      grain_count_(run.scene.grain_count),
+      units_(run.scene.units),
+      row_trigger_(Trigger::after_steps(run.scene.observable_steps)) {
+  const SceneConfig& c = run.scene.config;
+  // The frame strains are snapshot_schedule.h's, so snapshots chosen among frames coincide with them.
+  if (c.output.frame_interval && *c.output.frame_interval > 0)
+    frame_offsets_ = frame_strains(c.run.measure_strain, *c.output.frame_interval);
+}
+
+void OutputRecorder::check_directory(const RunOptions& options) {
+  namespace fs = std::filesystem;
+  const fs::path dir = options.out_dir;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw InputError("--out " + dir.string() + ": cannot create the output directory (" + ec.message() + ")");
+  const fs::path probe = dir / ".shearcell-write-test";
+  {
+    std::ofstream f(probe);
+    f << "probe";
+    if (!f) throw InputError("--out " + dir.string() + ": the output directory is not writable");
+  }
+  fs::remove(probe, ec);
+  const bool has_run = fs::exists(dir / "checkpoint.h5") || fs::exists(dir / "run.h5");
+  if (!options.resume && has_run)
+    throw InputError("--out " + dir.string() + " already holds a run (checkpoint.h5 or run.h5): " +
+                     "pass --resume to continue it, or choose another --out");
+  if (options.resume && !fs::exists(dir / "checkpoint.h5"))
+    throw InputError("--resume: " + (dir / "checkpoint.h5").string() + " does not exist");
+}
+
+void OutputRecorder::create_files(const RunContext& run, const std::string& config_text) {
+  const auto config_path = run.options.out_dir / "config.toml";
+  {
+    std::ofstream f(config_path);
+    f << config_text;
+    if (!f) throw RunError("cannot write " + config_path.string());
+  }
+  const Grains& g = run.sim.grains;
+  std::vector<double> diameters(g.size());
+  for (std::size_t k = 0; k < g.size(); ++k)
+    diameters[static_cast<std::size_t>(g.id[k])] = 2.0 * g.radius[k] * units_.length;
+  io::H5mdWriter writer = io::H5mdWriter::create(path_, grain_count_, diameters, SHEARCELL_VERSION);
+  writer.declare_observable("stress", {2, 2});
+  written_rows_ = writer.row_counts();
+  writer.close();
+}
+
+void OutputRecorder::on_sample(const Sample& s, Phase phase) {
+  row_.add(s);
+  if (row_trigger_({s.step, s.strain, 0})) write_row(s, phase);
+}
+
+void OutputRecorder::write_row(const Sample& last, Phase phase) {
+  const double n = row_.count;
+  const UserUnits& u = units_;
+  const double t = last.time * u.time;
+  auto row = [&](const char* name, std::vector<double> value) {
+    pending_.rows.push_back({name, last.step, t, std::move(value)});
+  };
+  row("strain", {last.strain});
+  row("phase", {static_cast<double>(phase)});
+  row("cell_height", {row_.height / n * u.length});
+  row("offset", {last.offset * u.length});
+  row("stress", {row_.stress_xx / n * u.stress, row_.stress_xy / n * u.stress, row_.stress_yx / n * u.stress,
+                 row_.stress_yy / n * u.stress});
+  row("packing_fraction", {row_.packing / n});
+  row("coordination", {row_.coordination / n});
+  // Per grain, in the user's energy unit P d^2 (per unit thickness).
+  row("kinetic_energy", {row_.kinetic / n * u.stress * u.length * u.length});
+  row_ = {};
+}
+
+Trigger OutputRecorder::frame_trigger(double measure_start_strain) const {
+  if (frames_written_ >= static_cast<std::int64_t>(frame_offsets_.size()))
+    return Trigger::at_strain(std::numeric_limits<double>::infinity());
+  return Trigger::at_strain(measure_start_strain + frame_offsets_[static_cast<std::size_t>(frames_written_)]);
+}
+
+void OutputRecorder::after_step(const RunContext& run, double measure_start_strain) {
+  if (frame_trigger(measure_start_strain).due({run.sim.step, run.sim.strain, 0})) write_frame(run.sim);
+}
+
+void OutputRecorder::write_frame(const Simulation& sim) {
+  const Grains& g = sim.grains;
+  const std::size_t n = g.size();
+  AlignedVector<double> vx, vy, w;
+  sim.full_step_velocities(vx, vy, w);
+  std::vector<double> x(n), y(n), fvx(n), fvy(n), fw(n), dy(n);
+  const UserUnits& u = units_;
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto id = static_cast<std::size_t>(g.id[k]);
+    x[id] = g.x[k] * u.length;
+    y[id] = g.y[k] * u.length;
+    fvx[id] = vx[k] * u.velocity();
+    fvy[id] = vy[k] * u.velocity();
+    fw[id] = w[k] / u.time;
+    dy[id] = g.displacement_y[k] * u.length;
+  }
+  PendingOutput::Frame f{sim.step, sim.time * u.time,
+                         {{sim.box.length * u.length, 0.0}, {sim.box.offset * u.length, sim.box.height * u.length}},
+                         std::move(x), std::move(y), std::move(fvx), std::move(fvy), std::move(fw)};
+  pending_.frames.push_back(std::move(f));
+  pending_.rows.push_back({"frame_displacement_y", sim.step, sim.time * u.time, std::move(dy)});
+  ++frames_written_;
+}
+
+std::unique_ptr<io::H5mdWriter> OutputRecorder::open_run_file() const {
+  return std::make_unique<io::H5mdWriter>(io::H5mdWriter::open_for_append(path_, grain_count_));
+}
+
+void OutputRecorder::flush() {
+  if (pending_.empty()) return;
+  auto writer = open_run_file();
+  for (const auto& f : pending_.frames) writer->append_frame(f.step, f.time, f.edges, f.x, f.y, f.vx, f.vy, f.omega);
+  for (const auto& r : pending_.rows) writer->append_observable(r.name, r.step, r.time, r.value);
+  written_rows_ = writer->row_counts();
+  writer->close();
+  pending_ = {};
+}
+
+void OutputRecorder::resume_output() {
+  // run.h5 may hold rows appended after this checkpoint (a flush just before a kill): cut them.
+  auto writer = open_run_file();
+  writer->truncate(checkpoint_rows_);
+  written_rows_ = writer->row_counts();
+  writer->close();
+}
+
+}  // namespace shearcell
