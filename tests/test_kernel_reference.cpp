@@ -1,5 +1,5 @@
 // The optimised pair kernels (blocked, vectorised, reading the grain view) against a plain scalar
-// per-pair loop written here from the contact law of physics-notes.md, on a random dense sheared
+// per-pair loop written here from the contact law of docs/physics.md, on a random dense sheared
 // packing with pairs straddling the Lees–Edwards boundary: frictional and frictionless agree to
 // round-off in double and within float tolerance in mixed precision, including the stress sums.
 // Also: a pair's force does not depend on where the list is split (the thread-count invariance

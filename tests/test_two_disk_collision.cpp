@@ -137,7 +137,7 @@ TEST(Oblique, FrictionalImpactNeverGainsEnergy) {
 }
 
 TEST(ContactModel, ClippedRestitutionMatchesNotes) {
-  // physics-notes.md: with clipping, the unclipped zeta of e = 0.5, 0.1, 0.9 restitutes 0.55,
+  // docs/physics.md, "Contact law": with clipping, the unclipped zeta of e = 0.5, 0.1, 0.9 restitutes 0.55,
   // 0.25, 0.902.
   auto unclipped_zeta = [](double e) {
     const double l = std::log(e);
@@ -148,7 +148,7 @@ TEST(ContactModel, ClippedRestitutionMatchesNotes) {
   EXPECT_NEAR(clipped_restitution(unclipped_zeta(0.9)), 0.902, 0.001);
   // Continuous through critical damping.
   EXPECT_NEAR(clipped_restitution(1.0 - 1e-7), clipped_restitution(1.0 + 1e-7), 1e-4);
-  // The shortest duration of the notes: 0.0510 t_i for a 0.8/0.8 pair at k_n = 1000 (unclipped zeta).
+  // The shortest duration (docs/physics.md): 0.0510 t_i for a 0.8/0.8 pair at k_n = 1000 (unclipped zeta).
   EXPECT_NEAR(contact_durations(effective_mass(0.8, 0.8), 1000, unclipped_zeta(0.5)).half_period,
               0.0510, 0.0005);
 }
