@@ -706,8 +706,18 @@ def document(results, work, doc_path, png_path, quick, study_info):
                 L.append("")
             L.append(table(knob, sc, settings, ref, rows, ref_row))
             L.append("")
+    # Sections written by other studies (bench/servo_study.py) follow SERVO_MARKER: keep them.
+    kept = ""
+    if os.path.exists(doc_path):
+        with open(doc_path) as f:
+            old = f.read()
+        if SERVO_MARKER in old:
+            kept = old[old.index(SERVO_MARKER):]
     with open(doc_path, "w") as f:
-        f.write("\n".join(L) + "\n")
+        f.write("\n".join(L) + "\n" + ("\n" + kept if kept else ""))
+
+
+SERVO_MARKER = "<!-- sections below: other studies, kept when this script rewrites the file -->"
 
 
 # The hand-written reading of the full study's figures, placed under "Defaults it justifies" (the

@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import claims  # noqa: E402
 import sweep as sweep_module  # noqa: E402
 
 # name -> the analysis keys that differ from the defaults (the first is the engine's default).
@@ -49,21 +50,8 @@ def analyze(binary: Path, run: Path, name: str, sets: list[str]) -> dict:
 
 
 def fit_exponent(points: list[tuple[float, float, float]]) -> tuple[float, float]:
-    """Weighted least squares of log l = a - b log I; returns (b, its standard error)."""
-    if len(points) < 3:
-        return math.nan, math.nan
-    xs = [math.log(i) for i, _, _ in points]
-    ys = [math.log(l) for _, l, _ in points]
-    ws = [1.0 / max((e / l) ** 2, 1e-6) if math.isfinite(e) and e > 0 else 1.0 for _, l, e in points]
-    sw = sum(ws)
-    mx = sum(w * x for w, x in zip(ws, xs)) / sw
-    my = sum(w * y for w, y in zip(ws, ys)) / sw
-    sxx = sum(w * (x - mx) ** 2 for w, x in zip(ws, xs))
-    sxy = sum(w * (x - mx) * (y - my) for w, x, y in zip(ws, xs, ys))
-    slope = sxy / sxx
-    resid = sum(w * (y - my - slope * (x - mx)) ** 2 for w, x, y in zip(ws, xs, ys))
-    # Scatter-based error (the block errors of l understate the spread between points).
-    err = math.sqrt(resid / (len(points) - 2) / sxx)
+    """l ~ I^-b by unweighted least squares in log-log (as workflow/claims.py fits it): (b, error)."""
+    slope, err, _ = claims.fit_power([(i, l) for i, l, _ in points])
     return -slope, err
 
 

@@ -19,7 +19,8 @@ const char* phase_name(Phase p) {
 RunContext::RunContext(const SceneConfig& config, const RunOptions& run_options)
     : scene(resolve_scene(config)), options(run_options) {
   int n = options.threads > 0 ? options.threads : static_cast<int>(scene.config.run.threads);
-  if (n == 0) n = automatic_thread_count(scene.grain_count, omp_get_num_procs());
+  // Automatic: capped by OpenMP's own count, which is the cores' unless OMP_NUM_THREADS says less.
+  if (n == 0) n = automatic_thread_count(scene.grain_count, omp_get_max_threads());
   omp_set_num_threads(n);
   threads = omp_get_max_threads();
 }
