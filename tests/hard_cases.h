@@ -21,6 +21,7 @@
 #include "cli_helpers.h"
 #include "engine_fixtures.h"
 #include "kernels/lees_edwards.h"
+#include "src/engine/block_statistics.h"
 #include "src/io/h5md_writer.h"
 #include "src/io/summary_json.h"
 
@@ -67,11 +68,6 @@ inline double student_t_998(int dof) {
   if (dof >= 14) return 3.787;
   if (dof >= 9) return 4.297;
   return 7.173;  // 4 degrees of freedom: 5 blocks, the fewest the driver uses
-}
-
-/// Blocks of the measured window (run_driver.cpp: floor(measure_strain) clamped to 5..25).
-inline int measure_blocks(double measure_strain) {
-  return static_cast<int>(std::clamp(std::floor(measure_strain), 5.0, 25.0));
 }
 
 /// Runs `shearcell run` on `scene` with `sets` (--set ... fragments) on one thread, and checks
@@ -197,7 +193,7 @@ inline void expect_pressure_servoed(const HardCaseResult& r, double measure_stra
                                     double max_error, const std::string& name) {
   if (!r.ran) return;
   const double ratio = r.summary.at("pressure_ratio"), err = r.summary.at("pressure_ratio_err");
-  const double t = student_t_998(measure_blocks(measure_strain) - 1);
+  const double t = student_t_998(static_cast<int>(measure_block_count(measure_strain)) - 1);
   EXPECT_LE(std::fabs(ratio - 1.0), t * err) << name << ": mean sigma_yy / P = " << ratio << " +/- "
                                              << err << " (tolerance " << t << " err)";
   EXPECT_GT(err, 0.0) << name;

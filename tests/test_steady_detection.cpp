@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_helpers.h"
+#include "src/core/block_error.h"
 #include "src/io/h5md_writer.h"
 #include "src/io/summary_json.h"
 
@@ -42,13 +43,8 @@ struct SeedMean {
 };
 /// Mean over seeds and its standard error from the seed-to-seed scatter.
 SeedMean over_seeds(const std::vector<double>& v) {
-  double m = 0;
-  for (double x : v) m += x;
-  m /= static_cast<double>(v.size());
-  double var = 0;
-  for (double x : v) var += (x - m) * (x - m);
-  var /= static_cast<double>(v.size() - 1);
-  return {m, std::sqrt(var / static_cast<double>(v.size()))};
+  const BlockSpread s = block_spread(v);  // the seeds as independent blocks
+  return {s.mean, s.standard_error()};
 }
 
 TEST(SteadyDetection, AutomaticTransientIsUnbiased) {

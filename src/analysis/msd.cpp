@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "src/core/block_error.h"
+
 namespace shearcell {
 namespace {
 
@@ -235,17 +237,9 @@ MsdResult MsdAccumulator::result() const {
     out.block_diffusivity.push_back(block_d);
     all_blocks_fitted = all_blocks_fitted && std::isfinite(block_d);
   }
-  const auto blocks = static_cast<double>(out.block_diffusivity.size());
-  if (all_blocks_fitted && out.block_diffusivity.size() >= 2) {
-    double mean = 0.0;
-    for (const double d : out.block_diffusivity) mean += d;
-    mean /= blocks;
-    double squares = 0.0;
-    for (const double d : out.block_diffusivity) squares += (d - mean) * (d - mean);
-    out.diffusivity_err = std::sqrt(squares / (blocks - 1.0)) / std::sqrt(blocks);
-  } else {
-    out.diffusivity_err = kNaN;
-  }
+  out.diffusivity_err = all_blocks_fitted
+                            ? block_spread(out.block_diffusivity).standard_error_split_root()
+                            : kNaN;  // also NaN below two blocks
 
   const MsdCrossover crossover = find_crossover(out.lag_time, out.msd);
   out.crossover_strain = crossover.time * options_.shear_rate;

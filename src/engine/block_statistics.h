@@ -3,11 +3,20 @@
 // into equal strain blocks, each block's mean is one sample, and the standard error is the spread
 // of block means over sqrt(blocks). Blocks long compared with the correlation strain (about one
 // strain in dense flow) make the block means nearly independent.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
 
+#include "src/core/block_error.h"
+
 namespace shearcell {
+
+/// Blocks of the measured window: one per unit of `run.measure_strain`, floor(measure_strain),
+/// clamped to 5..25.
+inline std::int64_t measure_block_count(double measure_strain) {
+  return std::clamp<std::int64_t>(std::llround(std::floor(measure_strain)), 5, 25);
+}
 
 class BlockAccumulator {
  public:
@@ -46,14 +55,7 @@ class BlockAccumulator {
     }
     for (std::size_t k = 0; k < parts.size(); ++k) means[k] = parts[k]->mean();
     const double centre = combine(means);
-    if (values.size() < 2) return {centre, NAN};
-    double m = 0;
-    for (double v : values) m += v;
-    m /= static_cast<double>(values.size());
-    double var = 0;
-    for (double v : values) var += (v - m) * (v - m);
-    var /= static_cast<double>(values.size() - 1);
-    return {centre, std::sqrt(var / static_cast<double>(values.size()))};
+    return {centre, block_standard_error(values)};  // NaN below two blocks
   }
   std::pair<double, double> mean_and_error() const {
     return mean_and_error({this}, [](const std::vector<double>& m) { return m[0]; });
