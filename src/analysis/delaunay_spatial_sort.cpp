@@ -5,6 +5,7 @@
 #include <cmath>
 #include <utility>
 
+#include "kernels/cell_grid.h"
 #include "src/analysis/delaunay_core.h"
 
 namespace shearcell::delaunay_detail {
@@ -12,51 +13,27 @@ namespace {
 
 constexpr int kRounds = 6;  // the first round then holds 1/64 of the points
 
-// The Hilbert curve of a 2^level square, which runs from (0, 0) to (2^level - 1, 0): visit(x, y, d)
-// for each cell, d its position along the curve. Each quadrant holds the curve of half the side in
-// its own orientation, kept as a state instead of a coordinate map: whether x and y are exchanged
-// (`swapped`) and whether both are mirrored (`mirrored`, XORed into each bit). In the square's own
-// frame the quadrants follow lower left, upper left, upper right, lower right; a lower quadrant
-// exchanges the axes, the lower right one mirrors them as well.
-template <class Visit>
-void walk_curve(int level, std::uint32_t swapped, std::uint32_t mirrored, std::uint32_t x,
-                std::uint32_t y, std::uint32_t position, const Visit& visit) {
-  if (level == 0) {
-    visit(x, y, position);
-    return;
-  }
-  const std::uint32_t half = 1u << (level - 1);
-  for (std::uint32_t digit = 0; digit < 4; ++digit) {
-    const std::uint32_t right = digit >> 1, upper = (digit ^ (digit >> 1)) & 1u;
-    const std::uint32_t x_bit = (swapped ? upper : right) ^ mirrored;
-    const std::uint32_t y_bit = (swapped ? right : upper) ^ mirrored;
-    const std::uint32_t lower = upper ^ 1u;
-    walk_curve(level - 1, swapped ^ lower, mirrored ^ (lower & right), x + x_bit * half,
-               y + y_bit * half, position + digit * half * half, visit);
-  }
-}
-
 }  // namespace
 
 void HilbertGridSort::build_curve(int log2_x, int log2_y) {
   log2_x_ = log2_x;
   log2_y_ = log2_y;
   const std::uint32_t cells_x = 1u << log2_x, cells_y = 1u << log2_y;
-  // A 2^a x 2^b grid is a row (or column) of squares, each holding one curve; every square's curve
-  // ends next to where the next one starts, so their concatenation is continuous.
+  // A 2^a x 2^b grid is a row (or column) of squares, each holding one curve (the cell grid's,
+  // kernels/cell_grid.h, from (0, 0) to (side - 1, 0)); every square's curve ends next to where
+  // the next one starts, so their concatenation is continuous.
   const bool along_x = log2_x >= log2_y;
   const std::uint32_t side = along_x ? cells_y : cells_x;
   curve_position_.resize(static_cast<std::size_t>(cells_x) * cells_y);
-  const int log2_side = along_x ? log2_y : log2_x;
-  const std::uint32_t squares = along_x ? cells_x / side : cells_y / side;
-  for (std::uint32_t square = 0; square < squares; ++square) {
-    const std::uint32_t first = square * side * side;
-    walk_curve(log2_side, 0, 0, 0, 0, 0, [&](std::uint32_t x, std::uint32_t y, std::uint32_t d) {
+  for (std::uint32_t cy = 0; cy < cells_y; ++cy) {
+    for (std::uint32_t cx = 0; cx < cells_x; ++cx) {
       // Across a row of squares the curve's x runs along the row; down a column the axes swap.
-      const std::uint32_t cx = along_x ? square * side + x : y;
-      const std::uint32_t cy = along_x ? y : square * side + x;
-      curve_position_[static_cast<std::size_t>(cy) * cells_x + cx] = first + d;
-    });
+      const std::uint32_t along = along_x ? cx : cy, across = along_x ? cy : cx;
+      const std::uint32_t square = along / side;
+      curve_position_[static_cast<std::size_t>(cy) * cells_x + cx] =
+          square * side * side +
+          static_cast<std::uint32_t>(hilbert_index(along - square * side, across, side));
+    }
   }
 }
 
