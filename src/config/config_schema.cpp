@@ -1,8 +1,8 @@
 #include "src/config/config_schema.h"
 
 #include "src/core/quoted_string.h"
+#include "src/core/shortest_text.h"
 
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <utility>
@@ -222,10 +222,8 @@ std::string format_real(double value, bool as_toml_float) {
   if (std::isnan(value)) return "nan";
   if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
 
-  // The shortest form that reads back bit for bit (std::to_chars guarantees the round trip).
-  char buffer[64];
-  const auto [end, error] = std::to_chars(buffer, buffer + sizeof(buffer), value);
-  std::string raw = error == std::errc{} ? std::string(buffer, end) : std::to_string(value);
+  // The shortest form that reads back bit for bit.
+  const std::string raw = shortest_text(value);
 
   // "1e+07" -> "1e7": shorter to read, and still a valid TOML float.
   std::string text;

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
-#include <charconv>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -13,6 +12,7 @@
 #include <sstream>
 
 #include "src/core/errors.h"
+#include "src/core/shortest_text.h"
 
 namespace shearcell::h5 {
 namespace {
@@ -329,12 +329,6 @@ std::vector<std::string> read_strings(const Attribute& attribute, Node node,
     values.emplace_back(text);
   }
   return values;
-}
-
-std::string shortest_text(double value) {
-  std::array<char, 32> buffer{};
-  const auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
-  return std::string(buffer.data(), result.ptr);
 }
 
 std::string shape_text(std::span<const hsize_t> shape) {

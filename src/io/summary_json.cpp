@@ -1,8 +1,6 @@
 #include "src/io/summary_json.h"
 
 #include <algorithm>
-#include <array>
-#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -13,6 +11,7 @@
 #include "src/core/errors.h"
 #include "src/io/atomic_file.h"
 #include "src/core/quoted_string.h"
+#include "src/core/shortest_text.h"
 
 namespace shearcell::io {
 
@@ -20,10 +19,7 @@ std::string json_quoted(std::string_view text) { return quoted_string(text); }
 
 std::string json_number(double value) {
   if (!std::isfinite(value)) return "null";
-  std::array<char, 32> buffer{};
-  // Shortest digits that parse back to the same double (always fits in 24 characters).
-  const auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
-  return std::string(buffer.data(), result.ptr);
+  return shortest_text(value);
 }
 
 namespace {
