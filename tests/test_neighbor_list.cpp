@@ -105,5 +105,37 @@ TEST(NeighborList, AnExtraRebuildChangesNothingButRoundOff) {
   }
 }
 
+// Output is written in id order (gather_in_id_order): a re-sort moves grains between slots and
+// leaves every array read that way as it was.
+TEST(NeighborList, ResortLeavesArraysInIdOrderUnchanged) {
+  Simulation sim;
+  testing::dense_packing(sim, 300, 1.0, 0.84, true, 11, 0.1);
+  for (int k = 0; k < 300; ++k) sim.advance();
+  const Grains& g = sim.grains;
+  std::size_t moved = 0;
+  for (std::size_t k = 0; k < g.size(); ++k) moved += g.id[k] != static_cast<std::int64_t>(k);
+  ASSERT_GT(moved, g.size() / 2) << "the slots must be a real permutation of the ids";
+  const auto in_user_units = [](double v) { return 2.5 * v; };
+  std::vector<double> x, y, scaled;
+  gather_in_id_order(g, g.x, x);
+  gather_in_id_order(g, g.y, y);
+  gather_in_id_order(g, g.radius, scaled, in_user_units);
+  ASSERT_EQ(x.size(), g.size());
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const auto id = static_cast<std::size_t>(g.id[k]);
+    EXPECT_EQ(x[id], g.x[k]);
+    EXPECT_EQ(y[id], g.y[k]);
+    EXPECT_EQ(scaled[id], in_user_units(g.radius[k]));
+  }
+  sim.list.build(sim.grains, sim.box, sim.parameters().law, true);
+  std::vector<double> x_after, y_after, scaled_after;
+  gather_in_id_order(g, g.x, x_after);
+  gather_in_id_order(g, g.y, y_after);
+  gather_in_id_order(g, g.radius, scaled_after, in_user_units);
+  EXPECT_EQ(x_after, x);
+  EXPECT_EQ(y_after, y);
+  EXPECT_EQ(scaled_after, scaled);
+}
+
 }  // namespace
 }  // namespace shearcell

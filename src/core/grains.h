@@ -4,6 +4,7 @@
 // `id` is the grain's permanent name (output is always written in id order).
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -70,5 +71,16 @@ struct Grains {
   AlignedVector<double> scratch_;
   AlignedVector<std::int64_t> id_scratch_;
 };
+
+/// A per-slot array in id order, as output is written: by_id[id[k]] = value(by_slot[k]) for every
+/// slot k (a copy, or a conversion to user units); by_id is resized to the grain count.
+template <class Value = std::identity>
+void gather_in_id_order(const Grains& grains, std::span<const double> by_slot,
+                        std::vector<double>& by_id, const Value& value = {}) {
+  const std::size_t n = grains.size();
+  by_id.resize(n);
+  for (std::size_t k = 0; k < n; ++k)
+    by_id[static_cast<std::size_t>(grains.id[k])] = value(by_slot[k]);
+}
 
 }  // namespace shearcell
