@@ -35,6 +35,7 @@
 
 #include "kernels/contact_law.h"
 #include "kernels/lees_edwards.h"
+#include "kernels/range_split.h"
 
 namespace shearcell {
 
@@ -824,7 +825,8 @@ inline std::pair<std::size_t, std::size_t> segment_share(const std::int64_t* row
   auto boundary = [&](int k) -> std::size_t {
     if (k <= 0) return 0;
     if (k >= threads) return segments;
-    const std::int64_t target = pairs * k / threads;
+    const auto target =
+        static_cast<std::int64_t>(split_point(static_cast<std::size_t>(pairs), k, threads));
     std::size_t lo = 0, hi = segments;
     while (lo < hi) {
       const std::size_t mid = (lo + hi) / 2;

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "kernels/pair_forces.h"
+#include "kernels/range_split.h"
 #include "src/core/errors.h"
 #include "src/engine/thread_team.h"
 
@@ -102,7 +103,7 @@ void NeighborList::search(const Grains& grains, const LeesEdwardsBox& box) {
   ThreadTeam::shared().run(threads, [&](int t) {
     // A static split, so the list does not depend on which thread found which pair: build()
     // concatenates the parts, in grain order, by the same shares.
-    const auto [lo, hi] = ThreadTeam::share(n, t, threads);
+    const auto [lo, hi] = split_range(n, t, threads);
     AlignedVector<std::int32_t>& out = thread_pairs_[t].partner;
     std::size_t count = 0;
     for (std::size_t i = lo; i < hi; ++i) {
@@ -240,7 +241,7 @@ void NeighborList::build(Grains& grains, const LeesEdwardsBox& box, const Contac
   const int parts = search_parts_;
   ThreadTeam::shared().run(parts, [&](int t) {
     // Each part's rows are one run of the list, starting at its first grain's row.
-    const auto [lo, hi] = ThreadTeam::share(n, t, parts);
+    const auto [lo, hi] = split_range(n, t, parts);
     const AlignedVector<std::int32_t>& found = thread_pairs_[t].partner;
     const std::int64_t first = row_start[lo];
     std::copy(found.begin(), found.begin() + (row_start[hi] - first), pair_j.begin() + first);

@@ -18,6 +18,7 @@
 
 #include "kernels/integrate.h"
 #include "kernels/pair_forces.h"
+#include "kernels/range_split.h"
 #include "src/core/aligned_vector.h"
 #include "src/engine/thread_team.h"
 #include "src/engine/work_shares.h"
@@ -113,7 +114,7 @@ GrainSums run_grain_pass_units(const GrainPassControl& c, const GrainPassInput& 
   const std::size_t units = (grain_count + kGrainUnit - 1) / kGrainUnit;
   const int threads = omp_get_max_threads();
   scratch.shares.reset(threads, [&](int k) {
-    return units * static_cast<std::size_t>(k) / static_cast<std::size_t>(threads);
+    return split_point(units, k, threads);
   });
   scratch.unit_sums.assign(units, GrainSums{});
   GrainSums* per_unit = scratch.unit_sums.data();

@@ -10,6 +10,7 @@
 
 #include "kernels/integrate.h"
 #include "kernels/pair_forces.h"
+#include "kernels/range_split.h"
 #include "src/engine/kernel_arguments.h"
 #include "src/engine/parallel_passes.h"
 
@@ -19,9 +20,8 @@ namespace {
 /// Thread t's share of [0, n), in blocks of 16 so SIMD loops (up to 16 float lanes) start
 /// aligned (the grain-view refresh: no reduction, rare, so a static split).
 std::pair<std::size_t, std::size_t> chunk(std::size_t n, int thread, int threads) {
-  const std::size_t blocks = (n + 15) / 16;
-  const std::size_t lo = blocks * thread / threads * 16, hi = blocks * (thread + 1) / threads * 16;
-  return {std::min(lo, n), std::min(hi, n)};
+  const auto [first, last] = split_range((n + 15) / 16, thread, threads);
+  return {std::min(first * 16, n), std::min(last * 16, n)};
 }
 
 /// The pair pass of the current state. The pair loop reads the grains from the list's grain view,

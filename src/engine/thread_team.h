@@ -23,6 +23,8 @@
 #include <utility>
 #include <vector>
 
+#include "kernels/range_split.h"
+
 namespace shearcell {
 
 class ThreadTeam {
@@ -48,19 +50,12 @@ class ThreadTeam {
       for (int t = 0; t < threads; ++t) job(t);
   }
 
-  /// Share t of [0, n) cut into `threads` contiguous shares, in order: [first, last).
-  static std::pair<std::size_t, std::size_t> share(std::size_t n, int t, int threads) {
-    const auto cut = [&](int k) {
-      return n * static_cast<std::size_t>(k) / static_cast<std::size_t>(threads);
-    };
-    return {cut(t), cut(t + 1)};
-  }
-
-  /// Runs body(t, first, last) for every share t of [0, n) (share()), as run() does.
+  /// Runs body(t, first, last) for every share t of [0, n) (split_range, kernels/range_split.h),
+  /// as run() does.
   template <class Body>
   void run_split(int threads, std::size_t n, const Body& body) {
     run(threads, [&](int t) {
-      const auto [first, last] = share(n, t, threads);
+      const auto [first, last] = split_range(n, t, threads);
       body(t, first, last);
     });
   }
