@@ -52,24 +52,6 @@ struct Grains {
             "vy_est", "omega_est", "radius",    "mass",    "inv_mass",    "inv_inertia",
             "skin_ux", "skin_uy",  "displacement_y"};
   }
-
-  /// Moves the grain in slot order[k] to slot k, for every array.
-  void permute(std::span<const std::int32_t> order) {
-    const std::size_t n = size();
-    scratch_.resize(n);
-    for (auto* a : real_arrays()) {
-      if (a->empty()) continue;
-      for (std::size_t k = 0; k < n; ++k) scratch_[k] = (*a)[order[k]];
-      a->swap(scratch_);
-    }
-    id_scratch_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) id_scratch_[k] = id[order[k]];
-    id.swap(id_scratch_);
-  }
-
- private:
-  AlignedVector<double> scratch_;
-  AlignedVector<std::int64_t> id_scratch_;
 };
 
 /// A per-slot array in id order, as output is written: by_id[id[k]] = value(by_slot[k]) for every

@@ -71,7 +71,7 @@ void NeighborList::sort_along_curve(Grains& grains) {
   for (std::size_t g = 0; g < n; ++g)
     old_slot_[rank_start_[cell_rank_[cell_of_[g]]]++] = static_cast<std::int32_t>(g);
 
-  // Grains::permute, but with every array split over the threads.
+  // Every array, the ids too, moved to the new slots, each split over the threads.
   const std::vector<AlignedVector<double>*> arrays = grains.real_arrays();
   permute_scratch_.resize(n);
   permute_id_scratch_.resize(n);
