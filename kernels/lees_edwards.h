@@ -17,16 +17,23 @@ struct LeesEdwardsBox {
   double image_velocity() const { return shear_rate * height; }  ///< x velocity of the image above
 };
 
+/// The classic sum with 1.5 x 2^52: the nearest integer to v, ties to even, for |v| < 2^51 (NaN and
+/// infinities pass through). nearest_integer in the portable build; defined in every build so that
+/// the tests compare it with std::nearbyint whatever the target.
+inline double nearest_integer_by_shift(double v) {
+  constexpr double kShift = 0x1.8p52;
+  return (v + kShift) - kShift;
+}
+
 /// The nearest integer to v, ties to even, for |v| < 2^51 (here a pair's separation in cell
 /// lengths, a few at most): std::nearbyint in the default rounding mode. Without SSE4.1 (the
 /// portable x86-64 baseline) nearbyint is a library call, which also keeps every loop that forms a
-/// separation from vectorising; there the classic sum with 1.5 x 2^52 rounds the same way (NaN and
-/// infinities pass through). Only the sign of a zero result can differ, which no caller can see (it
-/// multiplies a length that is then subtracted).
+/// separation from vectorising; there nearest_integer_by_shift rounds the same way. Only the sign
+/// of a zero result can differ, which no caller can see (it multiplies a length that is then
+/// subtracted).
 inline double nearest_integer(double v) {
 #if defined(__x86_64__) && !defined(__SSE4_1__)
-  constexpr double kShift = 0x1.8p52;
-  return (v + kShift) - kShift;
+  return nearest_integer_by_shift(v);
 #else
   return std::nearbyint(v);
 #endif

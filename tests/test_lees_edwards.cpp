@@ -148,8 +148,9 @@ TEST(LeesEdwards, TangentialSpringSurvivesACrossing) {
 }
 
 // nearest_integer is std::nearbyint except in the portable build (SSE2, no SSE4.1 rounding), where
-// it is an addition trick: ties go to even, values either side of a half integer and the largest
-// separations a cell can hold round as nearbyint does, in both signs.
+// it is an addition trick, nearest_integer_by_shift. The trick is checked here in every build:
+// ties go to even, values either side of a half integer and the largest separations a cell can hold
+// round as nearbyint does, in both signs; so is nearest_integer, whichever it is in this build.
 TEST(LeesEdwards, NearestIntegerRoundsAsNearbyint) {
   std::vector<double> values = {0.0, 0.25, 0.5, 1.5, 2.5, 0.49999999999999994, 1.0000000000000002,
                                 3.4999999999999996, 7.5, 1e6 + 0.5, 0x1p50 + 0.5, 0x1p51 - 0.5};
@@ -160,9 +161,14 @@ TEST(LeesEdwards, NearestIntegerRoundsAsNearbyint) {
   }
   for (const double v : values)
     for (const double s : {v, -v}) {
+      EXPECT_EQ(nearest_integer_by_shift(s), std::nearbyint(s)) << s;
+      EXPECT_EQ(std::fabs(nearest_integer_by_shift(s)), std::fabs(std::nearbyint(s))) << s;
       EXPECT_EQ(nearest_integer(s), std::nearbyint(s)) << s;
       EXPECT_EQ(std::fabs(nearest_integer(s)), std::fabs(std::nearbyint(s))) << s;
     }
+  EXPECT_TRUE(std::isnan(nearest_integer_by_shift(std::nan(""))));
+  EXPECT_EQ(nearest_integer_by_shift(INFINITY), INFINITY);
+  EXPECT_EQ(nearest_integer_by_shift(-INFINITY), -INFINITY);
   EXPECT_TRUE(std::isnan(nearest_integer(std::nan(""))));
 }
 
