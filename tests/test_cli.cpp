@@ -46,9 +46,9 @@ struct BadInput {
   const char* must_name;  // the message must contain this
 };
 
-class ConfigErrors : public ::testing::TestWithParam<BadInput> {};
+class Cli : public ::testing::TestWithParam<BadInput> {};
 
-TEST_P(ConfigErrors, ExitTwoWithOneMessageNamingTheKey) {
+TEST_P(Cli, ConfigErrorsExitTwoWithOneMessageNamingTheKey) {
   const BadInput& c = GetParam();
   const auto dir = fresh_directory(std::string("bad-") + c.name);
   write_text(dir / "scene.toml", std::string(c.config));
@@ -63,7 +63,7 @@ TEST_P(ConfigErrors, ExitTwoWithOneMessageNamingTheKey) {
 }
 
 INSTANTIATE_TEST_SUITE_P(
-    EachClass, ConfigErrors,
+    EachClass, Cli,
     ::testing::Values(
         BadInput{"unknown", "[contact]\nfrictoin = 0.5\n", "", "contact.friction"},
         BadInput{"type", "[cell]\nheight = \"tall\"\n", "", "cell.height"},

@@ -114,13 +114,13 @@ std::string read_file(const fs::path& path) {
 
 // ---- Defaults -----------------------------------------------------------------------------------
 
-TEST(ConfigDefaults, EmptyTextGivesTheDefaults) {
+TEST(Config, DefaultsEmptyTextGivesTheDefaults) {
   ASSERT_NO_FATAL_FAILURE(expect_identical(parse_config("", "empty.toml"), SceneConfig{}));
   ASSERT_NO_FATAL_FAILURE(
       expect_identical(parse_config("# only a comment\n\n[contact]\n", "sparse.toml"), SceneConfig{}));
 }
 
-TEST(ConfigDefaults, DefaultsAreTheDocumentedOnes) {
+TEST(Config, DefaultsDefaultsAreTheDocumentedOnes) {
   const SceneConfig config = parse_config("", "empty.toml");
   EXPECT_EQ(config.grains.diameter, 1.0);
   EXPECT_EQ(config.grains.polydispersity, 0.2);
@@ -139,7 +139,7 @@ TEST(ConfigDefaults, DefaultsAreTheDocumentedOnes) {
   EXPECT_EQ(config.analysis.snapshots, 100);
 }
 
-TEST(ConfigSchema, OneRowPerField) {
+TEST(Config, SchemaOneRowPerField) {
   EXPECT_EQ(config_schema::keys().size(), kKeyCount);
   std::set<std::string_view> names;
   for (const auto& spec : config_schema::keys()) {
@@ -150,7 +150,7 @@ TEST(ConfigSchema, OneRowPerField) {
 
 // ---- Values: ranges, types, finiteness ----------------------------------------------------------
 
-TEST(ConfigRange, RealOutOfRangeNamesKeyValueAndBounds) {
+TEST(Config, RangeRealOutOfRangeNamesKeyValueAndBounds) {
   EXPECT_EQ(error_of("[contact]\nrestitution = 1.5\n"),
             "config error: contact.restitution = 1.5 is out of range: allowed 0 < e <= 1 "
             "(scene.toml, line 2)");
@@ -166,7 +166,7 @@ TEST(ConfigRange, RealOutOfRangeNamesKeyValueAndBounds) {
                        "run.measure_strain = 0 is out of range: allowed 0 < strain <= 1e7"));
 }
 
-TEST(ConfigRange, HardButAllowedEdgesAreAccepted) {
+TEST(Config, RangeHardButAllowedEdgesAreAccepted) {
   EXPECT_EQ(parse_config("[grains]\npolydispersity = 0.5\n", "t").grains.polydispersity, 0.5);
   EXPECT_EQ(parse_config("[contact]\nrestitution = 1\n", "t").contact.restitution, 1.0);
   EXPECT_EQ(parse_config("[output]\ncheckpoint_minutes = 0.05\n", "t").output.checkpoint_minutes,
@@ -174,7 +174,7 @@ TEST(ConfigRange, HardButAllowedEdgesAreAccepted) {
   EXPECT_EQ(parse_config("[output]\nframe_interval = 0\n", "t").output.frame_interval, 0.0);
 }
 
-TEST(ConfigRange, IntegerOutOfRange) {
+TEST(Config, RangeIntegerOutOfRange) {
   EXPECT_TRUE(contains(error_of("[grains]\ncount = 1\n"),
                        "grains.count = 1 is out of range: allowed 2 <= N <= 10000000"));
   EXPECT_TRUE(contains(error_of("[grains]\ncount = 10000001\n"),
@@ -189,7 +189,7 @@ TEST(ConfigRange, IntegerOutOfRange) {
   EXPECT_TRUE(contains(error_of("[run]\nseed = 1e19\n"), "run.seed = 1e19 is out of range"));
 }
 
-TEST(ConfigRange, OptionalAndAutoKeys) {
+TEST(Config, RangeOptionalAndAutoKeys) {
   EXPECT_TRUE(contains(error_of("[run]\nsteady_strain = -1\n"),
                        "run.steady_strain = -1 is out of range: allowed 0 <= strain <= 1e6, or "
                        "\"auto\""));
@@ -205,7 +205,7 @@ TEST(ConfigRange, OptionalAndAutoKeys) {
   EXPECT_FALSE(parse_config("[run]\nsteady_strain = \"auto\"\n", "t").run.steady_strain);
 }
 
-TEST(ConfigRange, ChoiceKey) {
+TEST(Config, RangeChoiceKey) {
   EXPECT_TRUE(
       contains(error_of("[run]\nprecision = \"single\"\n"),
                "run.precision = \"single\" is not allowed: allowed \"double\" or \"mixed\""));
@@ -214,7 +214,7 @@ TEST(ConfigRange, ChoiceKey) {
 
 // Every number key, just past each of its bounds: refused, naming the key and the value; at an
 // inclusive bound: accepted.
-TEST(ConfigRange, EveryNumberKeyRefusesValuesPastItsBounds) {
+TEST(Config, RangeEveryNumberKeyRefusesValuesPastItsBounds) {
   // The constant-volume keys are only accepted with pressure control off.
   const std::vector<std::string> constant_volume = {
       "flow.pressure_control=false", "flow.packing_fraction=0.5", "flow.shear_rate=1"};
@@ -253,7 +253,7 @@ TEST(ConfigRange, EveryNumberKeyRefusesValuesPastItsBounds) {
   }
 }
 
-TEST(ConfigType, WrongTypesNameTheExpectedType) {
+TEST(Config, TypeWrongTypesNameTheExpectedType) {
   EXPECT_EQ(error_of("[cell]\nheight = \"tall\"\n"),
             "config error: cell.height = \"tall\": expected a number (scene.toml, line 2)");
   EXPECT_TRUE(
@@ -273,7 +273,7 @@ TEST(ConfigType, WrongTypesNameTheExpectedType) {
                        "contact.friction = {...}: expected a number"));
 }
 
-TEST(ConfigType, IntegersServeAsRealsAndWholeRealsAsIntegers) {
+TEST(Config, TypeIntegersServeAsRealsAndWholeRealsAsIntegers) {
   EXPECT_EQ(parse_config("[cell]\nheight = 30\n", "t").cell.height, 30.0);
   EXPECT_EQ(parse_config("[grains]\ncount = 1e4\n", "t").grains.count, 10000);
   EXPECT_EQ(parse_config("[grains]\ncount = 14641.0\n", "t").grains.count, 14641);
@@ -283,7 +283,7 @@ TEST(ConfigType, IntegersServeAsRealsAndWholeRealsAsIntegers) {
                        "analysis.snapshots = 2.5: expected an integer"));
 }
 
-TEST(ConfigType, NonFiniteNumbersAreRefused) {
+TEST(Config, TypeNonFiniteNumbersAreRefused) {
   EXPECT_EQ(error_of("[cell]\nheight = nan\n"),
             "config error: cell.height = nan is not a finite number: allowed 3 <= H/d <= 1e5 "
             "(scene.toml, line 2)");
@@ -297,7 +297,7 @@ TEST(ConfigType, NonFiniteNumbersAreRefused) {
                        "contact.friction = nan is not a finite number"));
 }
 
-TEST(ConfigType, NegativeZeroIsStoredAsZero) {
+TEST(Config, TypeNegativeZeroIsStoredAsZero) {
   const SceneConfig config = parse_config("[contact]\nfriction = -0.0\n", "t");
   EXPECT_EQ(config.contact.friction, 0.0);
   EXPECT_FALSE(std::signbit(config.contact.friction));
@@ -305,7 +305,7 @@ TEST(ConfigType, NegativeZeroIsStoredAsZero) {
 
 // ---- Unknown names and syntax -------------------------------------------------------------------
 
-TEST(ConfigNames, UnknownKeyGetsTheNearestName) {
+TEST(Config, NamesUnknownKeyGetsTheNearestName) {
   EXPECT_EQ(error_of("[contact]\nfrictoin = 0.3\n"),
             "config error: unknown key 'contact.frictoin' (did you mean 'contact.friction'?) "
             "(scene.toml, line 2)");
@@ -320,11 +320,11 @@ TEST(ConfigNames, UnknownKeyGetsTheNearestName) {
                        "unknown key 'cell.width_of_everything' (keys of [cell]: height, aspect)"));
 }
 
-TEST(ConfigNames, FirstUnknownKeyInReadingOrderIsReported) {
+TEST(Config, NamesFirstUnknownKeyInReadingOrderIsReported) {
   EXPECT_TRUE(contains(error_of("[run]\nzzz = 1\n[analysis]\naaa = 2\n"), "'run.zzz'"));
 }
 
-TEST(ConfigNames, UnknownSection) {
+TEST(Config, NamesUnknownSection) {
   EXPECT_TRUE(contains(error_of("[contcat]\nfriction = 0.3\n"),
                        "unknown section [contcat] (did you mean [contact]?) (scene.toml, line 1)"));
   EXPECT_TRUE(contains(error_of("[neighbour]\nskin = 0.3\n"),
@@ -334,7 +334,7 @@ TEST(ConfigNames, UnknownSection) {
                        "neighbor, output, analysis)"));
 }
 
-TEST(ConfigSyntax, SyntaxErrorsGiveLineAndColumn) {
+TEST(Config, SyntaxSyntaxErrorsGiveLineAndColumn) {
   const std::string message = error_of("[cell]\nheight = = 3\n");
   EXPECT_TRUE(contains(message, "config error: scene.toml:2:"));
   EXPECT_TRUE(contains(message, "TOML syntax error"));
@@ -346,7 +346,7 @@ TEST(ConfigSyntax, SyntaxErrorsGiveLineAndColumn) {
 // toml++ 3.3 has undefined behaviour when it classifies some non-ASCII codepoints (Greek,
 // Cyrillic, CJK punctuation) as whitespace or not; the loader shields it, and messages still show
 // what the user wrote, at the right column.
-TEST(ConfigSyntax, NonAsciiTextIsHandledAndShownAsWritten) {
+TEST(Config, SyntaxNonAsciiTextIsHandledAndShownAsWritten) {
   const std::string after_value = error_of("[contact]\nfriction = 0.5\xce\xbc\n");  // 0.5μ
   EXPECT_TRUE(contains(after_value, "scene.toml:2:"));
   EXPECT_TRUE(contains(after_value, "TOML syntax error"));
@@ -371,7 +371,7 @@ TEST(ConfigSyntax, NonAsciiTextIsHandledAndShownAsWritten) {
 
 // ---- --set overrides ----------------------------------------------------------------------------
 
-TEST(ConfigOverrides, ValuesOfEveryKind) {
+TEST(Config, OverridesValuesOfEveryKind) {
   const SceneConfig config =
       parse_config("[contact]\nfriction = 0.5\n", "t",
                    {"contact.friction=0.25", "analysis.msd=false", "run.precision=mixed",
@@ -393,7 +393,7 @@ TEST(ConfigOverrides, ValuesOfEveryKind) {
             2.0);  // the last one wins
 }
 
-TEST(ConfigOverrides, BadValuesAreCheckedLikeTheFile) {
+TEST(Config, OverridesBadValuesAreCheckedLikeTheFile) {
   EXPECT_EQ(
       error_of_override("contact.friction=11"),
       "config error: contact.friction = 11 is out of range: allowed 0 <= mu <= 10 (from --set)");
@@ -407,7 +407,7 @@ TEST(ConfigOverrides, BadValuesAreCheckedLikeTheFile) {
                        "cell.height = \"30\\n[contact]\\nfriction=3\": expected a number"));
 }
 
-TEST(ConfigOverrides, MalformedOverrides) {
+TEST(Config, OverridesMalformedOverrides) {
   EXPECT_EQ(error_of_override("contact.friction"),
             "config error: --set 'contact.friction' has no '=': expected SECTION.KEY=VALUE, e.g. "
             "--set contact.friction=0.3");
@@ -428,7 +428,7 @@ TEST(ConfigOverrides, MalformedOverrides) {
 
 // ---- Combinations -------------------------------------------------------------------------------
 
-TEST(ConfigCombinations, ConstantVolumeNeedsPackingAndShearRate) {
+TEST(Config, CombinationsConstantVolumeNeedsPackingAndShearRate) {
   const std::string both_missing = error_of("[flow]\npressure_control = false\n");
   EXPECT_TRUE(contains(both_missing,
                        "flow.pressure_control = false (constant volume, scene.toml, line 2) needs "
@@ -450,7 +450,7 @@ TEST(ConfigCombinations, ConstantVolumeNeedsPackingAndShearRate) {
   EXPECT_EQ(config.flow.shear_rate, 0.01);
 }
 
-TEST(ConfigCombinations, PressureControlRefusesConstantVolumeKeys) {
+TEST(Config, CombinationsPressureControlRefusesConstantVolumeKeys) {
   EXPECT_TRUE(contains(error_of("[flow]\npacking_fraction = 0.8\n"),
                        "flow.packing_fraction = 0.8 (scene.toml, line 2) is only for constant "
                        "volume, but flow.pressure_control = true"));
@@ -502,11 +502,11 @@ void expect_round_trip(const SceneConfig& config) {
   EXPECT_EQ(to_toml(parsed), text);
 }
 
-TEST(ConfigRoundTrip, Defaults) {
+TEST(Config, RoundTripDefaults) {
   ASSERT_NO_FATAL_FAILURE(expect_round_trip(SceneConfig{}));
 }
 
-TEST(ConfigRoundTrip, EveryKeyChanged) {
+TEST(Config, RoundTripEveryKeyChanged) {
   const SceneConfig changed = every_key_changed();
   ASSERT_NO_FATAL_FAILURE(expect_round_trip(changed));
 
@@ -530,7 +530,7 @@ TEST(ConfigRoundTrip, EveryKeyChanged) {
   EXPECT_EQ(key_lines, kKeyCount);
 }
 
-TEST(ConfigRoundTrip, DoublesComeBackBitForBit) {
+TEST(Config, RoundTripDoublesComeBackBitForBit) {
   SceneConfig config;
   config.grains.diameter = 0.1 + 0.2;  // 0.30000000000000004
   config.grains.density = 1.0 / 3.0;
@@ -542,7 +542,7 @@ TEST(ConfigRoundTrip, DoublesComeBackBitForBit) {
   ASSERT_NO_FATAL_FAILURE(expect_round_trip(config));
 }
 
-TEST(ConfigRoundTrip, EveryKeyIsWrittenAfterItsDescription) {
+TEST(Config, RoundTripEveryKeyIsWrittenAfterItsDescription) {
   const std::string text = to_toml(SceneConfig{});
   for (const auto& spec : config_schema::keys()) {
     const std::string comment = "# " + std::string(spec.description) + " | allowed ";
@@ -558,7 +558,7 @@ TEST(ConfigRoundTrip, EveryKeyIsWrittenAfterItsDescription) {
 
 // ---- Files --------------------------------------------------------------------------------------
 
-TEST(ConfigFiles, EveryShippedConfigLoads) {
+TEST(Config, FilesEveryShippedConfigLoads) {
   const fs::path directory = fs::path(SHEARCELL_SOURCE_DIR) / "configs";
   std::set<std::string> loaded;
   for (const auto& entry : fs::directory_iterator(directory)) {
@@ -574,7 +574,7 @@ TEST(ConfigFiles, EveryShippedConfigLoads) {
   }
 }
 
-TEST(ConfigFiles, ShippedScenesHoldWhatTheyPromise) {
+TEST(Config, FilesShippedScenesHoldWhatTheyPromise) {
   const fs::path directory = fs::path(SHEARCELL_SOURCE_DIR) / "configs";
   const SceneConfig quick = load_config(directory / "quick.toml");
   EXPECT_EQ(quick.cell.height, 20.0);
@@ -608,7 +608,7 @@ TEST(ConfigFiles, ShippedScenesHoldWhatTheyPromise) {
   EXPECT_FALSE(lammps.analysis.vortices);
 }
 
-TEST(ConfigFiles, LoadAppliesOverridesAndNamesTheFile) {
+TEST(Config, FilesLoadAppliesOverridesAndNamesTheFile) {
   const fs::path quick = fs::path(SHEARCELL_SOURCE_DIR) / "configs" / "quick.toml";
   EXPECT_EQ(load_config(quick, {"cell.height=30"}).cell.height, 30.0);
   try {
@@ -628,7 +628,7 @@ TEST(ConfigFiles, LoadAppliesOverridesAndNamesTheFile) {
   fs::remove(bad);
 }
 
-TEST(ConfigFiles, UnreadableFilesAreInputErrors) {
+TEST(Config, FilesUnreadableFilesAreInputErrors) {
   EXPECT_THROW(load_config("/nonexistent/shearcell/scene.toml"), InputError);
   EXPECT_THROW(load_config(fs::temp_directory_path()), InputError);
   try {
@@ -641,7 +641,7 @@ TEST(ConfigFiles, UnreadableFilesAreInputErrors) {
 // The fuzz seed corpus, run without libFuzzer, split as fuzz_config.cpp splits it (leading
 // "--set ..." lines are overrides): every file parses or throws InputError, nothing else, and
 // whatever parses comes back identical through to_toml().
-TEST(ConfigFuzzCorpus, EveryFileReturnsOrThrowsInputError) {
+TEST(Config, FuzzCorpusEveryFileReturnsOrThrowsInputError) {
   const fs::path directory = fs::path(SHEARCELL_SOURCE_DIR) / "tests" / "fuzz" / "corpus";
   constexpr std::string_view kOverridePrefix = "--set ";
   std::size_t files = 0;

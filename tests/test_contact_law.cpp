@@ -45,7 +45,7 @@ TEST(ContactLaw, DampingGivesTheSameZetaForEverySize) {
   EXPECT_DOUBLE_EQ(eta, 2.0 * zeta * std::sqrt(1000.0));
 }
 
-TEST(PairKernel, ForceOfAnOverlappingPairMatchesHandValue) {
+TEST(ContactLaw, PairKernelForceOfAnOverlappingPairMatchesHandValue) {
   Simulation sim;
   const auto p = testing::default_parameters(true);
   // Two unit disks 0.95 apart along x, j moving towards i at 0.2: overlap 0.05.
@@ -62,7 +62,7 @@ TEST(PairKernel, ForceOfAnOverlappingPairMatchesHandValue) {
   EXPECT_NEAR(r.ft, 0.0, 1e-15);
 }
 
-TEST(PairKernel, NoForceBeyondContact) {
+TEST(ContactLaw, PairKernelNoForceBeyondContact) {
   Simulation sim;
   for (bool friction : {true, false}) {
     // Listed (within the skin) but a hair apart, approaching fast: no force at all.
@@ -78,7 +78,7 @@ TEST(PairKernel, NoForceBeyondContact) {
   }
 }
 
-TEST(PairKernel, NewtonsThirdLawOnADensePacking) {
+TEST(ContactLaw, PairKernelNewtonsThirdLawOnADensePacking) {
   for (bool friction : {true, false}) {
     Simulation sim;
     testing::dense_packing(sim, 300, 1.0, 0.84, friction, 7, 0.1);

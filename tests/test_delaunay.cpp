@@ -143,21 +143,21 @@ void expect_planar_delaunay(const Delaunay2D& dt, const Points& p) {
   }
 }
 
-TEST(Delaunay2D, RandomPoints) {
+TEST(Delaunay, PlaneRandomPoints) {
   const Points p = uniform_points(2000, 1.0, 1.0, 1);
   Delaunay2D dt;
   dt.triangulate(p.x, p.y);
   ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, p));
 }
 
-TEST(Delaunay2D, ClusteredPoints) {
+TEST(Delaunay, PlaneClusteredPoints) {
   const Points p = clustered_points(2000, 2);
   Delaunay2D dt;
   dt.triangulate(p.x, p.y);
   ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, p));
 }
 
-TEST(Delaunay2D, SquareLatticeIsCocircularEverywhere) {
+TEST(Delaunay, PlaneSquareLatticeIsCocircularEverywhere) {
   Points p;
   for (int i = 0; i < 40; ++i) {
     for (int j = 0; j < 40; ++j) p.add(i, j);
@@ -174,7 +174,7 @@ TEST(Delaunay2D, SquareLatticeIsCocircularEverywhere) {
   EXPECT_EQ(dt.triangles().size(), 2u * 39 * 39);  // every unit square split in two
 }
 
-TEST(Delaunay2D, CocircularLatticePointsAndCentre) {
+TEST(Delaunay, PlaneCocircularLatticePointsAndCentre) {
   // All 180 integer points on x^2 + y^2 = 5525^2, plus the centre and a few inside.
   Points p;
   const long r = 5525;
@@ -194,7 +194,7 @@ TEST(Delaunay2D, CocircularLatticePointsAndCentre) {
   ASSERT_NO_FATAL_FAILURE(expect_planar_delaunay(dt, p));
 }
 
-TEST(Delaunay2D, ThousandsOfCocircularPointsAroundTheirCentre) {
+TEST(Delaunay, PlaneThousandsOfCocircularPointsAroundTheirCentre) {
   // The 2916 integer points on x^2 + y^2 = r^2, r = 5 13 17 29 37 41, and the centre: every
   // triangle of the circle's points has the centre strictly inside its circumcircle, so the
   // centre's cavity holds every triangle made before it (well over a thousand: the search's
@@ -236,7 +236,7 @@ Points rings_off_by_ulps(double offset, double radius, unsigned seed) {
   return p;
 }
 
-TEST(Delaunay2D, PointsAFewUlpsOffCirclesFarFromTheOrigin) {
+TEST(Delaunay, PlanePointsAFewUlpsOffCirclesFarFromTheOrigin) {
   for (const double offset : {0.0, 1e6 + 0.25, -3.5e7}) {
     for (const double radius : {1e-3, 1.0, 100.0}) {
       const Points p = rings_off_by_ulps(offset, radius, 11);
@@ -260,7 +260,7 @@ std::set<std::pair<std::int32_t, std::int32_t>> edge_set(const Delaunay2D& dt) {
 // Scaling by a power of two changes no predicate's sign, so the triangulation must not change,
 // from tiny triangles to huge ones (beyond 2^200 the prepared filter certifies nothing and every
 // in-circle test is exact).
-TEST(Delaunay2D, SameTriangulationAtTinyAndHugeScales) {
+TEST(Delaunay, PlaneSameTriangulationAtTinyAndHugeScales) {
   Points base = clustered_points(600, 12);
   const Points lattice = rings_off_by_ulps(0.5, 0.01, 13);
   for (std::size_t i = 0; i < lattice.size(); ++i) base.add(lattice.x[i], lattice.y[i]);
@@ -277,7 +277,7 @@ TEST(Delaunay2D, SameTriangulationAtTinyAndHugeScales) {
   }
 }
 
-TEST(Delaunay2D, CollinearRowsAndDuplicates) {
+TEST(Delaunay, PlaneCollinearRowsAndDuplicates) {
   Points p;
   for (int row = 0; row < 5; ++row) {
     for (int i = 0; i < 50; ++i)
@@ -408,14 +408,14 @@ std::vector<std::array<std::int32_t, 12>> canonical(const PeriodicTriangulation&
   return out;
 }
 
-TEST(PeriodicDelaunay, RandomSquareBoxUnsheared) {
+TEST(Delaunay, PeriodicRandomSquareBoxUnsheared) {
   const LeesEdwardsBox box{40.0, 40.0, 0.0, 0.0};
   const Points p = uniform_points(1500, box.length, box.height, 4);
   PeriodicDelaunay dt;
   ASSERT_NO_FATAL_FAILURE(expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box));
 }
 
-TEST(PeriodicDelaunay, RandomShearedBoxes) {
+TEST(Delaunay, PeriodicRandomShearedBoxes) {
   for (const double shear_fraction : {0.37, 0.5, 0.999}) {
     SCOPED_TRACE(shear_fraction);
     const LeesEdwardsBox box{60.0, 25.0, shear_fraction * 60.0, 0.1};
@@ -425,7 +425,7 @@ TEST(PeriodicDelaunay, RandomShearedBoxes) {
   }
 }
 
-TEST(PeriodicDelaunay, DenseShearedPacking) {
+TEST(Delaunay, PeriodicDenseShearedPacking) {
   LeesEdwardsBox box;
   const Points p = jittered_lattice(50, 40, 1.0, 0.2, 6, box);
   box.offset = 0.37 * box.length;
@@ -435,7 +435,7 @@ TEST(PeriodicDelaunay, DenseShearedPacking) {
   EXPECT_GT(dt.extended_points().size(), p.size());
 }
 
-TEST(PeriodicDelaunay, GrainsExactlyOnTheCellEdges) {
+TEST(Delaunay, PeriodicGrainsExactlyOnTheCellEdges) {
   const LeesEdwardsBox box{30.0, 20.0, 0.37 * 30.0, 0.0};
   Points p = uniform_points(600, box.length, box.height, 7);
   std::mt19937_64 rng(8);
@@ -451,7 +451,7 @@ TEST(PeriodicDelaunay, GrainsExactlyOnTheCellEdges) {
   ASSERT_NO_FATAL_FAILURE(expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box));
 }
 
-TEST(PeriodicDelaunay, SquareLatticeWithIntegerAndFractionalOffsets) {
+TEST(Delaunay, PeriodicSquareLatticeWithIntegerAndFractionalOffsets) {
   // Every unit square is cocircular; with a fractional offset the rows meeting across the top
   // edge are shifted and their images round, so only exact predicates on exact images keep the
   // translates consistent.
@@ -476,7 +476,7 @@ TEST(PeriodicDelaunay, SquareLatticeWithIntegerAndFractionalOffsets) {
   }
 }
 
-TEST(PeriodicDelaunay, NonDyadicLatticeAndShift) {
+TEST(Delaunay, PeriodicNonDyadicLatticeAndShift) {
   // Spacing 0.1 and offset 0.37 L: nothing is exactly representable, ties are near-ties.
   const LeesEdwardsBox box{3.0, 2.4, 0.37 * 3.0, 0.0};
   Points p;
@@ -487,7 +487,7 @@ TEST(PeriodicDelaunay, NonDyadicLatticeAndShift) {
   ASSERT_NO_FATAL_FAILURE(expect_torus_triangulation(dt.triangulate(p.x, p.y, box), p, box));
 }
 
-TEST(PeriodicDelaunay, NearCocircularTrapezoidsAcrossTheShearedEdge) {
+TEST(Delaunay, PeriodicNearCocircularTrapezoidsAcrossTheShearedEdge) {
   // Columns x = fl(i + 0.1), rows y = j, offset a half-integer: a quad of two grains below the top
   // edge and two ghosts above it is an isosceles trapezoid up to the rounding of x, so its
   // Delaunay diagonal is decided by the last bits, and the ghosts' x + offset round again.
@@ -503,7 +503,7 @@ TEST(PeriodicDelaunay, NearCocircularTrapezoidsAcrossTheShearedEdge) {
   }
 }
 
-TEST(PeriodicDelaunay, FewGrainsGrowTheMargin) {
+TEST(Delaunay, PeriodicFewGrainsGrowTheMargin) {
   for (const std::size_t n : {1, 2, 3, 5, 12}) {
     SCOPED_TRACE(n);
     const LeesEdwardsBox box{10.0, 7.0, 3.7, 0.0};
@@ -533,7 +533,7 @@ TEST(PeriodicDelaunay, FewGrainsGrowTheMargin) {
   EXPECT_NEAR(extended_area(dt), box.length * box.height, 1e-9 * box.length * box.height);
 }
 
-TEST(PeriodicDelaunay, ReusedFrameAllocatesNothingAndMatchesAFreshObject) {
+TEST(Delaunay, PeriodicReusedFrameAllocatesNothingAndMatchesAFreshObject) {
   LeesEdwardsBox box;
   const Points first = jittered_lattice(60, 50, 1.0, 0.2, 10, box);
   box.offset = 0.37 * box.length;
@@ -552,7 +552,7 @@ TEST(PeriodicDelaunay, ReusedFrameAllocatesNothingAndMatchesAFreshObject) {
   EXPECT_EQ(canonical(again), canonical(reference));
 }
 
-TEST(PeriodicDelaunay, RejectsBadInput) {
+TEST(Delaunay, PeriodicRejectsBadInput) {
   const LeesEdwardsBox box{10.0, 10.0, 3.0, 0.0};
   PeriodicDelaunay dt;
   const std::vector<double> outside_x = {1.0, 11.0, 5.0}, outside_y = {1.0, 2.0, 3.0};

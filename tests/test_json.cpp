@@ -31,7 +31,7 @@ class JsonTest : public ::testing::Test {
   std::filesystem::path directory_;
 };
 
-TEST(JsonFormat, EscapesStrings) {
+TEST_F(JsonTest, FormatEscapesStrings) {
   EXPECT_EQ(json_quoted("plain"), "\"plain\"");
   EXPECT_EQ(json_quoted("say \"hi\"\\"), "\"say \\\"hi\\\"\\\\\"");
   EXPECT_EQ(json_quoted("a\nb\tc\rd\be\ff"), "\"a\\nb\\tc\\rd\\be\\ff\"");
@@ -41,7 +41,7 @@ TEST(JsonFormat, EscapesStrings) {
   EXPECT_EQ(json_quoted("\xce\xb3 / \x7f"), "\"\xce\xb3 / \\u007f\"");
 }
 
-TEST(JsonFormat, NumbersRoundTripAndNonFiniteBecomesNull) {
+TEST_F(JsonTest, FormatNumbersRoundTripAndNonFiniteBecomesNull) {
   EXPECT_EQ(json_number(0.1), "0.1");
   EXPECT_EQ(json_number(2.0), "2");
   EXPECT_EQ(json_number(-0.0), "-0");
@@ -59,7 +59,7 @@ TEST(JsonFormat, NumbersRoundTripAndNonFiniteBecomesNull) {
   }
 }
 
-TEST(SummaryJson, KeepsInsertionOrderAndReplacesInPlace) {
+TEST_F(JsonTest, SummaryKeepsInsertionOrderAndReplacesInPlace) {
   SummaryJson summary;
   summary.set("grains", std::int64_t{400});
   summary.set("effective_friction", 0.35);
@@ -84,7 +84,7 @@ TEST(SummaryJson, KeepsInsertionOrderAndReplacesInPlace) {
   EXPECT_EQ(SummaryJson().to_string(), "{}\n");
 }
 
-TEST(SummaryJson, WholeDoublesKeepTheirTypeThroughTheText) {
+TEST_F(JsonTest, SummaryWholeDoublesKeepTheirTypeThroughTheText) {
   SummaryJson summary;
   summary.set("cell_height", 20.0);
   summary.set("steps", std::int64_t{20});
@@ -95,7 +95,7 @@ TEST(SummaryJson, WholeDoublesKeepTheirTypeThroughTheText) {
   EXPECT_EQ(std::get<std::int64_t>(*read.find("steps")), 20);
 }
 
-TEST(SummaryJson, WritesBytesThatAreNotUtf8AsReplacementCharacters) {
+TEST_F(JsonTest, SummaryWritesBytesThatAreNotUtf8AsReplacementCharacters) {
   SummaryJson summary;
   summary.set("label", std::string("a\xff" "b"));
   EXPECT_EQ(summary.to_string(), "{\n  \"label\": \"a\xef\xbf\xbd" "b\"\n}\n");
@@ -127,7 +127,7 @@ TEST_F(JsonTest, WritesAtomicallyAndReadsNumbersBack) {
   EXPECT_EQ(read.to_string(), summary.to_string());
 }
 
-TEST(SummaryJsonParse, AcceptsJsonEscapesAndWhitespace) {
+TEST_F(JsonTest, SummaryParseAcceptsJsonEscapesAndWhitespace) {
   const SummaryJson parsed = SummaryJson::parse(
       " {\"a\\u00e9\" : \"\\ud83d\\ude00\\/\\n\", \"n\":-1.5E+2,\"z\":0, \"e\": 1e-5 } \n", "text");
   EXPECT_EQ(std::get<std::string>(*parsed.find("a\xc3\xa9")), "\xf0\x9f\x98\x80/\n");
@@ -137,7 +137,7 @@ TEST(SummaryJsonParse, AcceptsJsonEscapesAndWhitespace) {
   EXPECT_TRUE(SummaryJson::parse("{}", "text").entries().empty());
 }
 
-TEST(SummaryJsonParse, IntegersBeyondInt64BecomeDoubles) {
+TEST_F(JsonTest, SummaryParseIntegersBeyondInt64BecomeDoubles) {
   const SummaryJson parsed = SummaryJson::parse(
       "{\"max\": 9223372036854775807, \"min\": -9223372036854775808,"
       " \"big\": 9223372036854775808}",
@@ -147,7 +147,7 @@ TEST(SummaryJsonParse, IntegersBeyondInt64BecomeDoubles) {
   EXPECT_EQ(std::get<double>(*parsed.find("big")), 9223372036854775808.0);
 }
 
-TEST(SummaryJsonParse, ARepeatedKeyKeepsItsFirstPlaceAndItsLastValue) {
+TEST_F(JsonTest, SummaryParseARepeatedKeyKeepsItsFirstPlaceAndItsLastValue) {
   const SummaryJson parsed = SummaryJson::parse("{\"a\": 1, \"b\": 2, \"a\": 3}", "text");
   ASSERT_EQ(parsed.entries().size(), 2u);
   EXPECT_EQ(parsed.entries()[0].first, "a");
@@ -155,7 +155,7 @@ TEST(SummaryJsonParse, ARepeatedKeyKeepsItsFirstPlaceAndItsLastValue) {
   EXPECT_EQ(parsed.entries()[1].first, "b");
 }
 
-TEST(SummaryJsonParse, RefusesWhatIsNotAFlatObjectWithClearMessages) {
+TEST_F(JsonTest, SummaryParseRefusesWhatIsNotAFlatObjectWithClearMessages) {
   const auto message_of = [](std::string_view text) {
     try {
       SummaryJson::parse(text, "summary.json");

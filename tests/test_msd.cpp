@@ -69,7 +69,7 @@ void expect_identical(const MsdResult& a, const MsdResult& b) {
   }
 }
 
-TEST(MsdLags, LogSpacedDistinctFromOneToTheWindow) {
+TEST(Msd, LagsLogSpacedDistinctFromOneToTheWindow) {
   const auto lags = MsdAccumulator::log_spaced_lags(1000, 10);
   ASSERT_FALSE(lags.empty());
   EXPECT_EQ(lags.front(), 1);
@@ -85,7 +85,7 @@ TEST(MsdLags, LogSpacedDistinctFromOneToTheWindow) {
   EXPECT_EQ(MsdAccumulator::log_spaced_lags(1, 10), std::vector<std::int64_t>{1});
 }
 
-TEST(MsdAccumulator, OriginStrideFromTheWindow) {
+TEST(Msd, AccumulatorOriginStrideFromTheWindow) {
   MsdOptions options{.sample_interval = 0.05, .window_length = 500.0, .shear_rate = 0.01};
   const MsdAccumulator msd(10, options);
   // M = 10,000 samples, at most 200 origins: one every 50 samples.
@@ -95,7 +95,7 @@ TEST(MsdAccumulator, OriginStrideFromTheWindow) {
   EXPECT_EQ(MsdAccumulator(10, options).origin_stride(), 1);
 }
 
-TEST(MsdAccumulator, BallisticIsExactlyVSquaredTSquared) {
+TEST(Msd, AccumulatorBallisticIsExactlyVSquaredTSquared) {
   // Half the grains move up at v, half down: centre of mass at rest, every |dy| = v t. A common
   // drift of the whole packing is added and must disappear with the centre-of-mass subtraction.
   const std::size_t grains = 1030;  // more than two chunks, not a multiple of the chunk
@@ -121,7 +121,7 @@ TEST(MsdAccumulator, BallisticIsExactlyVSquaredTSquared) {
   EXPECT_EQ(r.count.back(), 1);
 }
 
-TEST(MsdAccumulator, AgreesWithTheDirectReference) {
+TEST(Msd, AccumulatorAgreesWithTheDirectReference) {
   for (const std::size_t grains : {std::size_t{37}, std::size_t{1500}}) {
     for (const std::int64_t max_origins : {std::int64_t{40}, std::int64_t{1000}}) {
       const Trajectories t = random_walk(grains, 320, 0.2, 0.05, 0.01, 7 + grains);
@@ -144,7 +144,7 @@ TEST(MsdAccumulator, AgreesWithTheDirectReference) {
   }
 }
 
-TEST(MsdAccumulator, RandomWalkFitRecoversTheDiffusivity) {
+TEST(Msd, AccumulatorRandomWalkFitRecoversTheDiffusivity) {
   // D = 0.25 d^2 / t_i with gamma_dot = 1: lags above 2 t_i are fitted. The centre-of-mass
   // subtraction removes 1/N of the variance: the expected MSD is 2 D t (1 - 1/N).
   const std::size_t grains = 2000;
@@ -168,7 +168,7 @@ TEST(MsdAccumulator, RandomWalkFitRecoversTheDiffusivity) {
   EXPECT_GT(r.fit_points, 5);
 }
 
-TEST(MsdFit, LineAndThroughOriginOnExactData) {
+TEST(Msd, FitLineAndThroughOriginOnExactData) {
   const std::vector<double> time = {0.5, 1.0, 2.0, 3.0, 4.0, 6.0};
   std::vector<double> msd;
   for (const double t : time) msd.push_back(2.0 * 0.3 * t + 0.7);
@@ -190,7 +190,7 @@ TEST(MsdFit, LineAndThroughOriginOnExactData) {
   EXPECT_NEAR(capped.diffusivity, 0.3, 1e-14);
 }
 
-TEST(MsdCrossover, LangevinCurveCrossesWhereItsSlopeIsOnePointFive) {
+TEST(Msd, CrossoverLangevinCurveCrossesWhereItsSlopeIsOnePointFive) {
   // msd = 2 D (t - tau (1 - exp(-t / tau))): slope 2 at short times, 1 at long times.
   const double diffusivity = 0.1, tau = 0.8;
   const auto curve = [&](double t) {
@@ -216,7 +216,7 @@ TEST(MsdCrossover, LangevinCurveCrossesWhereItsSlopeIsOnePointFive) {
   EXPECT_NEAR(crossover.msd, curve(expected_time), 0.02 * curve(expected_time));
 }
 
-TEST(MsdAccumulator, CrossoverReportedInStrainUnits) {
+TEST(Msd, AccumulatorCrossoverReportedInStrainUnits) {
   // Ballistic at speed v until each grain's steps decorrelate: a persistent random walk with a
   // persistence time; compare with find_crossover on the result's own curve.
   const std::size_t grains = 600;
@@ -244,7 +244,7 @@ TEST(MsdAccumulator, CrossoverReportedInStrainUnits) {
   EXPECT_LT(crossover.time, 8.0);
 }
 
-TEST(MsdAccumulator, BitIdenticalForAnyThreadCount) {
+TEST(Msd, AccumulatorBitIdenticalForAnyThreadCount) {
 #ifdef _OPENMP
   const Trajectories t = random_walk(3000, 220, 0.1, 0.1, 0.0, 99);
   MsdOptions options{.sample_interval = 0.1, .window_length = 20.0, .shear_rate = 2.0};
@@ -261,7 +261,7 @@ TEST(MsdAccumulator, BitIdenticalForAnyThreadCount) {
 #endif
 }
 
-TEST(MsdAccumulator, SaveLoadMidStreamIsBitIdentical) {
+TEST(Msd, AccumulatorSaveLoadMidStreamIsBitIdentical) {
   const Trajectories t = random_walk(700, 410, 0.3, 0.1, 0.02, 11);
   MsdOptions options{.sample_interval = 0.1, .window_length = 40.0, .shear_rate = 2.0};
   const MsdResult uninterrupted = feed(t, options).result();
@@ -282,7 +282,7 @@ TEST(MsdAccumulator, SaveLoadMidStreamIsBitIdentical) {
   }
 }
 
-TEST(MsdAccumulator, RejectsMisuse) {
+TEST(Msd, AccumulatorRejectsMisuse) {
   MsdOptions options{.sample_interval = 0.1, .window_length = 10.0, .shear_rate = 1.0};
   MsdAccumulator msd(4, options);
   const std::vector<double> dy(4, 0.0), wrong_size(3, 0.0);

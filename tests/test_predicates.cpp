@@ -141,7 +141,7 @@ int naive_incircle(Point2 a, Point2 b, Point2 c, Point2 d) {
               (cdx * cdx + cdy * cdy) * (adx * bdy - bdx * ady));
 }
 
-TEST(ExactIntegerReference, AgreesWithSmallIntegers) {
+TEST(Predicates, ExactIntegerReferenceAgreesWithSmallIntegers) {
   const auto v = [](double x) { return ExactInteger::from_double(x, 0); };
   EXPECT_EQ((v(3) * v(-7) + v(21)).sign(), 0);
   EXPECT_EQ((v(3) * v(-7) + v(20)).sign(), -1);
@@ -151,7 +151,7 @@ TEST(ExactIntegerReference, AgreesWithSmallIntegers) {
 }
 
 // Shewchuk's figure: a walks over a 256 x 256 grid of ulps near the line through b and c.
-TEST(Orient2d, ExactNearACollinearLine) {
+TEST(Predicates, Orient2dExactNearACollinearLine) {
   const Point2 b{12.0, 12.0}, c{24.0, 24.0};
   int naive_wrong = 0, zeros = 0;
   for (int i = 0; i < 256; ++i) {
@@ -169,7 +169,7 @@ TEST(Orient2d, ExactNearACollinearLine) {
 
 // d walks over a grid of ulps around a point of the circle through a, b, c (centre (12.5, 0.5),
 // radius 12); the differences a - d round, so plain doubles lose d's last bits.
-TEST(Incircle, ExactNearACocircularPoint) {
+TEST(Predicates, IncircleExactNearACocircularPoint) {
   const Point2 a{24.5, 0.5}, b{12.5, 12.5}, c{12.5, -11.5};
   int naive_wrong = 0, zeros = 0, inside = 0;
   for (int i = -64; i < 64; ++i) {
@@ -233,7 +233,7 @@ TEST(Predicates, SignSymmetries) {
 }
 
 // Periodic images x + i L + j offset, whose rounded coordinates lose the low bits.
-TEST(SumPointPredicates, ExactOnTranslatedPoints) {
+TEST(Predicates, SumPointExactOnTranslatedPoints) {
   const Point2 lattice_u{10.1, 0.0}, lattice_w{3.737, 9.7};
   std::mt19937_64 rng(11);
   std::uniform_int_distribution<int> image(-2, 2);
@@ -289,7 +289,7 @@ TEST(SumPointPredicates, ExactOnTranslatedPoints) {
   EXPECT_EQ(undecided, trials);  // an exactly collinear case can never pass the filter
 }
 
-TEST(SumPointPredicates, IncircleOfTranslatedCocircularPoints) {
+TEST(Predicates, SumPointIncircleOfTranslatedCocircularPoints) {
   // A lattice circle x^2 + y^2 = 25 drawn around a grain, then the whole picture translated by a
   // lattice vector: still exactly cocircular, though every rounded coordinate is off.
   const Point2 lattice_u{10.1, 0.0}, lattice_w{3.737, 9.7};
@@ -372,7 +372,7 @@ void expect_filter_agrees(Point2 a, Point2 b, Point2 c, Point2 d, double extent,
   }
 }
 
-TEST(CircleFilter, MatchesTheDeterminantOnEasyCases) {
+TEST(Predicates, CircleFilterMatchesTheDeterminantOnEasyCases) {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   FilterCount count;
@@ -390,7 +390,7 @@ TEST(CircleFilter, MatchesTheDeterminantOnEasyCases) {
 }
 
 // The ulp grid of Incircle.ExactNearACocircularPoint: d walks around a point of the circle.
-TEST(CircleFilter, ExactNearACocircularPoint) {
+TEST(Predicates, CircleFilterExactNearACocircularPoint) {
   const Point2 a{24.5, 0.5}, b{12.5, 12.5}, c{12.5, -11.5};
   FilterCount count;
   for (int i = -64; i < 64; ++i) {
@@ -406,7 +406,7 @@ TEST(CircleFilter, ExactNearACocircularPoint) {
 // Four points on a circle, each coordinate moved 0-4 ulps off it, for small and large circles far
 // from and near the origin, and tiny and huge scales (powers of two, so that the exact sign of the
 // unscaled points is the reference even where the scaled ones leave the exact stage's domain).
-TEST(CircleFilter, PointsAFewUlpsOffACircle) {
+TEST(Predicates, CircleFilterPointsAFewUlpsOffACircle) {
   std::mt19937_64 rng(6);
   std::uniform_real_distribution<double> angle(0.0, 2.0 * M_PI);
   std::uniform_int_distribution<int> ulps(-4, 4);
@@ -455,7 +455,7 @@ TEST(CircleFilter, PointsAFewUlpsOffACircle) {
 
 // Every quadruple of a small square lattice, near the origin and far from it: the filter never
 // certifies an exact tie (four corners of a rectangle) and agrees everywhere else.
-TEST(CircleFilter, SquareLatticeQuadruples) {
+TEST(Predicates, CircleFilterSquareLatticeQuadruples) {
   for (const double offset : {0.0, 1e6 + 0.5, 0x1p52}) {
     std::vector<Point2> lattice;
     for (int i = 0; i < 4; ++i) {
@@ -479,7 +479,7 @@ TEST(CircleFilter, SquareLatticeQuadruples) {
 }
 
 // The infinite vertex's NaN corners make every coefficient, and so the test, NaN: never decided.
-TEST(CircleFilter, NanCornersAreNeverDecided) {
+TEST(Predicates, CircleFilterNanCornersAreNeverDecided) {
   const Point2 nowhere{NAN, NAN}, a{0.0, 0.0}, b{1.0, 0.0}, q{0.2, 0.3};
   EXPECT_EQ(circle_filter(nowhere, a, b, q, 1.0), 0);
   EXPECT_EQ(circle_filter(a, nowhere, b, q, 1.0), 0);

@@ -93,9 +93,9 @@ Collision collide(double d0, double d1, double speed, double angle, double mu, d
   return c;
 }
 
-class HeadOn : public ::testing::TestWithParam<std::pair<double, double>> {};
+class TwoDiskCollision : public ::testing::TestWithParam<std::pair<double, double>> {};
 
-TEST_P(HeadOn, RestitutionDurationAndMomentum) {
+TEST_P(TwoDiskCollision, HeadOnRestitutionDurationAndMomentum) {
   const auto [d0, d1] = GetParam();
   const Collision c = collide(d0, d1, 1.0, 0.0, 0.5, 0.5);
   // The leapfrog's half-step velocity in the dashpot costs a fraction of a percent here.
@@ -104,18 +104,18 @@ TEST_P(HeadOn, RestitutionDurationAndMomentum) {
   EXPECT_LT(c.momentum_error, 1e-12);
 }
 
-INSTANTIATE_TEST_SUITE_P(SizePairs, HeadOn,
+INSTANTIATE_TEST_SUITE_P(SizePairs, TwoDiskCollision,
                          ::testing::Values(std::pair{0.8, 0.8}, std::pair{0.8, 1.2},
                                            std::pair{1.2, 1.2}));
 
-TEST(HeadOn, RestitutionHonouredAcrossTheRange) {
+TEST(TwoDiskCollision, HeadOnRestitutionHonouredAcrossTheRange) {
   for (double e : {0.05, 0.1, 0.3, 0.5, 0.9, 1.0}) {
     const Collision c = collide(1.0, 1.0, 1.0, 0.0, 0.0, e);
     EXPECT_NEAR(c.restitution, e, 0.01) << "e = " << e;
   }
 }
 
-TEST(HeadOn, RestitutionIndependentOfSpeed) {
+TEST(TwoDiskCollision, HeadOnRestitutionIndependentOfSpeed) {
   // A linear law's restitution does not depend on the impact speed; what differs between speeds
   // is only where the contact starts within a step, an O(dt) effect that a finer step removes.
   for (double fraction : {0.02, 0.005}) {
@@ -126,7 +126,7 @@ TEST(HeadOn, RestitutionIndependentOfSpeed) {
   }
 }
 
-TEST(Oblique, FrictionalImpactNeverGainsEnergy) {
+TEST(TwoDiskCollision, ObliqueFrictionalImpactNeverGainsEnergy) {
   for (double angle_deg = 0; angle_deg < 90; angle_deg += 7.5) {
     for (double mu : {0.1, 0.5, 1.0}) {
       const Collision c = collide(0.9, 1.1, 1.0, angle_deg * std::numbers::pi / 180, mu, 0.5);
@@ -136,7 +136,7 @@ TEST(Oblique, FrictionalImpactNeverGainsEnergy) {
   }
 }
 
-TEST(ContactModel, ClippedRestitutionMatchesNotes) {
+TEST(TwoDiskCollision, ContactModelClippedRestitutionMatchesNotes) {
   // docs/physics.md, "Contact law": with clipping, the unclipped zeta of e = 0.5, 0.1, 0.9 restitutes 0.55,
   // 0.25, 0.902.
   auto unclipped_zeta = [](double e) {

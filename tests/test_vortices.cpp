@@ -162,7 +162,7 @@ void expect_patch_is_one_vortex(const VortexDetector& detector, const Motion& mo
   }
 }
 
-TEST(UnionFind, JoinsAndCountsSets) {
+TEST(Vortices, UnionFindJoinsAndCountsSets) {
   UnionFind sets(6);
   EXPECT_TRUE(sets.unite(0, 1));
   EXPECT_TRUE(sets.unite(2, 3));
@@ -189,7 +189,7 @@ PeriodicTriangulation strip() {
   return triangulation;
 }
 
-TEST(VortexClustering, StripWithKnownAnswerAndTies) {
+TEST(Vortices, ClusteringStripWithKnownAnswerAndTies) {
   const PeriodicTriangulation triangulation = strip();
   // By hand: T1 = (1,7,6) has the open top edge 7-6 opposite grain 1, shares 6-1 with
   // T0 = (0,1,6) and 1-7 with T2 = (1,2,7).
@@ -227,7 +227,7 @@ TEST(VortexClustering, StripWithKnownAnswerAndTies) {
   EXPECT_EQ(detector.fraction_in_vortices(), 0.0);
 }
 
-TEST(VortexClustering, EqualSizeAndEqualSmallestGrainOrderedByGrainList) {
+TEST(Vortices, ClusteringEqualSizeAndEqualSmallestGrainOrderedByGrainList) {
   // A fan of six triangles F_k = (0, k, k % 6 + 1) around grain 0, listed from F4 on so that the
   // cluster found first is not the one labelled first; F4 = (0,4,5) and F1 = (0,1,2) touch only at
   // grain 0.
@@ -244,7 +244,7 @@ TEST(VortexClustering, EqualSizeAndEqualSmallestGrainOrderedByGrainList) {
   EXPECT_DOUBLE_EQ(detector.fraction_in_vortices(), 5.0 / 7.0);
 }
 
-TEST(VortexClustering, IndependentOfTriangleOrderAndVertexRotation) {
+TEST(Vortices, ClusteringIndependentOfTriangleOrderAndVertexRotation) {
   const Lattice lattice = make_lattice(12, 10, 0, 0.0, 0.0, 1);
   std::mt19937_64 generator(3);
   std::bernoulli_distribution coin(0.45);
@@ -271,7 +271,7 @@ TEST(VortexClustering, IndependentOfTriangleOrderAndVertexRotation) {
   EXPECT_EQ(vortices_of(detector), vortices_of(reference));
 }
 
-TEST(VortexDetector, EdgeVelocitiesAreLeesEdwardsCorrected) {
+TEST(Vortices, DetectorEdgeVelocitiesAreLeesEdwardsCorrected) {
   // The streaming profile alone, continuous across the sheared boundary once corrected: the
   // relative velocity of every edge is (gamma_dot dy, 0), its normal part gamma_dot |dx dy| / r.
   const Lattice lattice = make_lattice(10, 8, 3, 0.2, 0.05, 2);
@@ -297,7 +297,7 @@ TEST(VortexDetector, EdgeVelocitiesAreLeesEdwardsCorrected) {
   EXPECT_NEAR(detector.mean_normal_velocity(), sum / (2.0 * detector.edge_count()), 1e-12);
 }
 
-TEST(VortexDetector, RigidPatchInsideTheCellIsOneVortex) {
+TEST(Vortices, DetectorRigidPatchInsideTheCellIsOneVortex) {
   const Lattice lattice = make_lattice(24, 24, 0, 0.1, 0.08, 4);
   const Motion motion =
       rotating_patch(lattice.box, lattice.x, lattice.y, 11.3, 10.1, 3.6, 0.7, 0.5, 5);
@@ -306,7 +306,7 @@ TEST(VortexDetector, RigidPatchInsideTheCellIsOneVortex) {
   ASSERT_NO_FATAL_FAILURE(expect_patch_is_one_vortex(detector, motion, lattice.triangulation));
 }
 
-TEST(VortexDetector, RigidPatchAcrossTheShearedBoundaryIsOneVortex) {
+TEST(Vortices, DetectorRigidPatchAcrossTheShearedBoundaryIsOneVortex) {
   // Offset of 5 spacings, gamma_dot H ~ 2 (4 times the noise): the patch straddles both the
   // sheared y boundary and the x boundary.
   const Lattice lattice = make_lattice(24, 24, 5, 0.1, 0.08, 6);
@@ -336,7 +336,7 @@ TEST(VortexDetector, RigidPatchAcrossTheShearedBoundaryIsOneVortex) {
   }
 }
 
-TEST(VortexDetector, ReusesItsBuffersAcrossSnapshots) {
+TEST(Vortices, DetectorReusesItsBuffersAcrossSnapshots) {
   const Lattice lattice = make_lattice(20, 20, 2, 0.1, 0.05, 8);
   VortexDetector detector;
   const Motion first =
@@ -354,7 +354,7 @@ TEST(VortexDetector, ReusesItsBuffersAcrossSnapshots) {
   EXPECT_EQ(vortices_of(detector), copy);  // no state leaks from one snapshot into the next
 }
 
-TEST(VortexDetector, RejectsInconsistentInput) {
+TEST(Vortices, DetectorRejectsInconsistentInput) {
   const Lattice lattice = make_lattice(8, 6, 0, 0.0, 0.0, 1);
   const std::vector<double> v(lattice.x.size(), 0.0), short_v(3, 0.0);
   VortexDetector detector;
@@ -367,7 +367,7 @@ TEST(VortexDetector, RejectsInconsistentInput) {
                std::invalid_argument);
 }
 
-TEST(VortexStatistics, AccumulatesAndRoundTrips) {
+TEST(Vortices, StatisticsAccumulatesAndRoundTrips) {
   VortexDetector detector;
   VortexStatistics statistics;
   std::vector<std::uint8_t> jammed(10, 0);
@@ -398,7 +398,7 @@ TEST(VortexStatistics, AccumulatesAndRoundTrips) {
 #ifdef SHEARCELL_TEST_HAS_DELAUNAY
 // A disordered dense packing: a lattice shaken by up to 0.3 spacings, in a cell with an arbitrary
 // (non-lattice) offset, triangulated by PeriodicDelaunay.
-TEST(VortexDetectorWithDelaunay, RigidPatchAcrossTheShearedBoundaryIsOneVortex) {
+TEST(Vortices, DetectorWithDelaunayRigidPatchAcrossTheShearedBoundaryIsOneVortex) {
   const Lattice lattice = make_lattice(30, 30, 0, 0.0, 0.3, 11);
   LeesEdwardsBox box = lattice.box;
   box.offset = 7.37;
