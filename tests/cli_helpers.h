@@ -7,6 +7,8 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <system_error>
+#include <utility>
 
 namespace shearcell::testing {
 
@@ -15,12 +17,32 @@ struct CommandResult {
   std::string err;
 };
 
+/// An empty scratch directory of this name under the temporary directory (one per process);
+/// pair it with a RemoveOnExit so that it goes when the test does.
 inline std::filesystem::path fresh_directory(const std::string& name) {
   const auto dir = std::filesystem::temp_directory_path() / ("shearcell-test-" + name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
 }
+
+/// Removes a directory and everything in it when it goes out of scope, whether the test passed,
+/// failed or returned early from an ASSERT:
+///   const auto dir = fresh_directory("name");
+///   const RemoveOnExit cleanup(dir);
+class RemoveOnExit {
+ public:
+  explicit RemoveOnExit(std::filesystem::path dir) : dir_(std::move(dir)) {}
+  ~RemoveOnExit() {
+    std::error_code ignored;  // never throws from a destructor; a leftover is not a test failure
+    std::filesystem::remove_all(dir_, ignored);
+  }
+  RemoveOnExit(const RemoveOnExit&) = delete;
+  RemoveOnExit& operator=(const RemoveOnExit&) = delete;
+
+ private:
+  std::filesystem::path dir_;
+};
 
 inline std::string read_text(const std::filesystem::path& p) {
   std::ifstream f(p, std::ios::binary);

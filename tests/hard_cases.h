@@ -79,6 +79,7 @@ inline HardCaseResult run_hard_case(const std::string& name, const std::string& 
                                     const std::string& scene = kHardCaseScene) {
   HardCaseResult out;
   const auto dir = fresh_directory("hard-" + name);
+  const RemoveOnExit cleanup(dir);
   write_text(dir / "scene.toml", scene);
   const auto start = std::chrono::steady_clock::now();
   const auto r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" +

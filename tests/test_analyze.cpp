@@ -15,6 +15,7 @@ namespace {
 
 TEST(Analyze, FramesReproduceTheOnlineAnalysis) {
   const auto dir = testing::fresh_directory("analyze");
+  const testing::RemoveOnExit cleanup(dir);
   testing::write_text(dir / "scene.toml", R"(
 [cell]
 height = 10.0
@@ -55,6 +56,7 @@ fit_from = 1.0
 
 TEST(Analyze, RefusesADirectoryWithoutFrames) {
   const auto dir = testing::fresh_directory("analyze-empty");
+  const testing::RemoveOnExit cleanup(dir);
   const auto r = testing::shearcell("analyze '" + dir.string() + "'", dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("run directory"), std::string::npos) << r.err;

@@ -51,6 +51,7 @@ class Cli : public ::testing::TestWithParam<BadInput> {};
 TEST_P(Cli, ConfigErrorsExitTwoWithOneMessageNamingTheKey) {
   const BadInput& c = GetParam();
   const auto dir = fresh_directory(std::string("bad-") + c.name);
+  const testing::RemoveOnExit cleanup(dir);
   write_text(dir / "scene.toml", std::string(c.config));
   const auto r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" +
                                (dir / "out").string() + "' --quiet " + c.args,
@@ -78,6 +79,7 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(Cli, MissingConfigAndUnwritableOutputAreRefused) {
   const auto dir = fresh_directory("refused");
+  const testing::RemoveOnExit cleanup(dir);
   auto r = shearcell("run '" + (dir / "nope.toml").string() + "' --quiet", dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("nope.toml"), std::string::npos) << r.err;
@@ -92,6 +94,7 @@ TEST(Cli, MissingConfigAndUnwritableOutputAreRefused) {
 
 TEST(Cli, AnExistingRunIsNeverOverwritten) {
   const auto dir = fresh_directory("existing");
+  const testing::RemoveOnExit cleanup(dir);
   write_text(dir / "scene.toml", kTinyScene);
   std::filesystem::create_directories(dir / "out");
   write_text(dir / "out" / "run.h5", "precious");
@@ -105,6 +108,7 @@ TEST(Cli, AnExistingRunIsNeverOverwritten) {
 
 TEST(Cli, ForeignAndCorruptedCheckpointsAreRefused) {
   const auto dir = fresh_directory("foreign");
+  const testing::RemoveOnExit cleanup(dir);
   write_text(dir / "scene.toml", kTinyScene);
   std::filesystem::create_directories(dir / "out");
   write_text(dir / "out" / "checkpoint.h5", "this is not HDF5");
@@ -121,6 +125,7 @@ TEST(Cli, CheckpointWhoseForceSumsDoNotFitItsListIsRefused) {
   // The force sums the next grain pass adds up are stored per grain and per far pair; sums of the
   // wrong size for the stored list are a corrupted file, refused before anything is overwritten.
   const auto dir = fresh_directory("force_sums");
+  const testing::RemoveOnExit cleanup(dir);
   write_text(dir / "scene.toml", kTinyScene);
   const std::string run = "run '" + (dir / "scene.toml").string() + "' --out '" +
                           (dir / "out").string() + "' --quiet --threads 1";
@@ -171,6 +176,7 @@ std::map<std::string, double> summary_without_timing(const std::filesystem::path
 
 void check_restart_is_bit_identical(const std::string& directory, const std::string& scene_text) {
   const auto dir = fresh_directory(directory);
+  const testing::RemoveOnExit cleanup(dir);
   write_text(dir / "scene.toml", scene_text);
   const std::string scene = "'" + (dir / "scene.toml").string() + "'";
   auto r = shearcell(
@@ -226,6 +232,7 @@ TEST(Cli, FrictionlessRestartIsBitIdentical) {
 // and 3 threads on this 2-core machine make uneven shares and work taken from other shares.
 TEST(Cli, PressureControlledRunIsIdenticalForAnyThreadCount) {
   const auto dir = fresh_directory("threads");
+  const testing::RemoveOnExit cleanup(dir);
   write_text(dir / "scene.toml", R"(
 [cell]
 height = 24.0
@@ -275,6 +282,7 @@ fit_from = 0.02
 // frames: every observable row and every rheology figure of the summary equal, bit for bit.
 TEST(Cli, UntrackedDisplacementLeavesTheFlowUnchanged) {
   const auto dir = fresh_directory("untracked");
+  const testing::RemoveOnExit cleanup(dir);
   const std::string base = R"(
 [cell]
 height = 8.0

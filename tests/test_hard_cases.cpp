@@ -145,6 +145,7 @@ TEST(Servo, MeanStressIsPInTheSmallestCells) {
 
 testing::CommandResult run_briefly(const std::string& name, const std::string& sets) {
   const auto dir = testing::fresh_directory("brief-" + name);
+  const testing::RemoveOnExit cleanup(dir);
   testing::write_text(dir / "scene.toml", testing::kHardCaseScene);
   return testing::shearcell("run '" + (dir / "scene.toml").string() + "' --out '" +
                                 (dir / "out").string() +
@@ -665,6 +666,7 @@ bool is_number(const config_schema::KeySpec& spec) {
 
 TEST(Limits, EveryConfigRangeIsRefusedAtBothEnds) {
   const auto dir = testing::fresh_directory("limits");
+  const testing::RemoveOnExit cleanup(dir);
   testing::write_text(dir / "scene.toml", testing::kHardCaseScene);
   int refusals = 0;
   auto refuse = [&](const config_schema::KeySpec& spec, const std::string& value) {

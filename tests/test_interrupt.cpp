@@ -73,6 +73,11 @@ class Interrupt : public ::testing::Test {
                                       *dir_);
     ASSERT_EQ(r.status, 0) << r.err;
   }
+  static void TearDownTestSuite() {
+    if (dir_ != nullptr) std::filesystem::remove_all(*dir_);
+    delete dir_;
+    dir_ = nullptr;
+  }
   static std::filesystem::path* dir_;
 
   void interrupt_and_resume(int sig, int expected_status, const std::string& name) {

@@ -14,6 +14,7 @@ namespace {
 
 TEST(ShearSmoke, PressureHeldAndLinearVelocityProfile) {
   const auto dir = testing::fresh_directory("smoke");
+  const testing::RemoveOnExit cleanup(dir);
   testing::write_text(dir / "scene.toml", R"(
 [cell]
 height = 10.0

@@ -30,12 +30,12 @@ const char* kNoAnalyses = " --set analysis.msd=false --set analysis.vortices=fal
 
 TEST(SteadyDetection, QuickSceneIsSteadyByStrainFive) {
   const auto dir = testing::fresh_directory("steady-quick");
+  const testing::RemoveOnExit cleanup(dir);
   const auto s = run(dir, "quick", "quick.toml", std::string("--set run.measure_strain=1") + kNoAnalyses);
   EXPECT_EQ(s.at("steady_detected"), 1.0);
   EXPECT_LE(s.at("strain_steady"), 5.0);
   EXPECT_GE(s.at("strain_steady"), 2.0);  // the rule decides after 2 strains at the earliest
   EXPECT_LE(s.at("steady_truncation_strain"), s.at("strain_steady") / 2 + 1e-9);
-  std::filesystem::remove_all(dir);
 }
 
 struct SeedMean {
@@ -52,6 +52,7 @@ TEST(SteadyDetection, AutomaticTransientIsUnbiased) {
   // fixed one of 20 strains (the detector's cap). Independent runs: the difference of the two
   // seed means must be within three of its standard errors.
   const auto dir = testing::fresh_directory("steady-bias");
+  const testing::RemoveOnExit cleanup(dir);
   std::vector<double> mu_auto, mu_fixed, phi_auto, phi_fixed, strain_auto;
   for (int seed = 1; seed <= 6; ++seed) {
     const std::string common = " --set run.measure_strain=10 --set run.seed=" + std::to_string(seed) + kNoAnalyses;
@@ -71,7 +72,6 @@ TEST(SteadyDetection, AutomaticTransientIsUnbiased) {
   }
   // And it saves strain: the automatic transient ends well before the fixed one.
   EXPECT_LT(over_seeds(strain_auto).mean, 8.0);
-  std::filesystem::remove_all(dir);
 }
 
 /// Mean of an observable over rows of one phase whose strain lies in [from, to).
@@ -95,6 +95,7 @@ TEST(SteadyDetection, SlowTransientIsNotCutShort) {
   // agrees with the one after a 60-strain transient, while a measurement started at strain 3
   // would not (which shows the scene is a real test).
   const auto dir = testing::fresh_directory("steady-slow");
+  const testing::RemoveOnExit cleanup(dir);
   const std::string common = " --set run.measure_strain=20" + std::string(kNoAnalyses);
   const auto a = run(dir, "auto", "collisional.toml", "--set run.steady_strain_max=100" + common);
   const auto f = run(dir, "fixed", "collisional.toml", "--set run.steady_strain=60" + common);
@@ -111,7 +112,6 @@ TEST(SteadyDetection, SlowTransientIsNotCutShort) {
   const double early = phase_mean(reader, "packing_fraction", 1, 3.0, 23.0);
   EXPECT_GT(early - f.at("packing_fraction"), 5 * error) << "early " << early;
   EXPECT_GT(a.at("strain_steady"), 10.0);
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

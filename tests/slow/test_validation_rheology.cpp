@@ -15,6 +15,7 @@ namespace {
 
 std::map<std::string, double> run_case(const std::string& name, const std::string& sets) {
   const auto dir = testing::fresh_directory("validation-" + name);
+  const testing::RemoveOnExit cleanup(dir);
   const auto r = testing::shearcell("run '" + std::string(SHEARCELL_SOURCE_DIR) + "/configs/paper_frictional.toml' --out '" +
                                         (dir / "out").string() + "' --quiet --set output.frame_interval=0 " + sets,
                                     dir);
