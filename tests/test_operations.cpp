@@ -44,7 +44,7 @@ Moment at_step(std::int64_t step) { return {step, 0.0, 0.0}; }
 Moment at_strain(double strain) { return {0, strain, 0.0}; }
 Moment at_wall(double seconds) { return {0, 0.0, seconds}; }
 
-TEST(Trigger, PeriodicFiresAtMultiplesOfItsPeriod) {
+TEST(Operations, TriggerPeriodicFiresAtMultiplesOfItsPeriod) {
   const Trigger t = Trigger::periodic(64);
   EXPECT_TRUE(t.due(at_step(0)));
   EXPECT_FALSE(t.due(at_step(63)));
@@ -53,7 +53,7 @@ TEST(Trigger, PeriodicFiresAtMultiplesOfItsPeriod) {
   EXPECT_TRUE(t.due(at_step(128)));
 }
 
-TEST(Trigger, AfterStepsCountsFromItsLastFiring) {
+TEST(Operations, TriggerAfterStepsCountsFromItsLastFiring) {
   Trigger t = Trigger::after_steps(10);
   EXPECT_FALSE(t(at_step(9)));
   EXPECT_TRUE(t(at_step(12)));
@@ -62,7 +62,7 @@ TEST(Trigger, AfterStepsCountsFromItsLastFiring) {
   EXPECT_TRUE(t(at_step(22)));
 }
 
-TEST(Trigger, AtStrainFiresOnceTheStrainIsReached) {
+TEST(Operations, TriggerAtStrainFiresOnceTheStrainIsReached) {
   Trigger t = Trigger::at_strain(0.25);
   EXPECT_FALSE(t.due(at_strain(0.2499)));
   EXPECT_TRUE(t.due(at_strain(0.25)));
@@ -71,7 +71,7 @@ TEST(Trigger, AtStrainFiresOnceTheStrainIsReached) {
   EXPECT_FALSE(Trigger::never().due({1 << 20, 1e9, 1e9}));
 }
 
-TEST(Trigger, EveryMinutesCountsWallTimeFromItsMark) {
+TEST(Operations, TriggerEveryMinutesCountsWallTimeFromItsMark) {
   Trigger t = Trigger::every_minutes(0.5);
   t.mark(at_wall(10.0));
   EXPECT_FALSE(t(at_wall(39.9)));
@@ -80,7 +80,7 @@ TEST(Trigger, EveryMinutesCountsWallTimeFromItsMark) {
   EXPECT_TRUE(t(at_wall(70.5)));
 }
 
-TEST(PhaseControl, SettleRuleNeedsAnUnbrokenHold) {
+TEST(Operations, PhaseControlSettleRuleNeedsAnUnbrokenHold) {
   double since = -1;
   EXPECT_FALSE(held_for(true, 1.0, 5.0, since));
   EXPECT_EQ(since, 1.0);
@@ -94,7 +94,7 @@ TEST(PhaseControl, SettleRuleNeedsAnUnbrokenHold) {
   EXPECT_EQ(t.pressure_hold, 5.0);
 }
 
-TEST(PhaseControl, PhasesEndWhereTheirTriggersSay) {
+TEST(Operations, PhaseControlPhasesEndWhereTheirTriggersSay) {
   RunContext run = tiny_run();
   PhaseControl phases;
   phases.start_prepare(run);
@@ -128,7 +128,7 @@ TEST(PhaseControl, PhasesEndWhereTheirTriggersSay) {
   EXPECT_TRUE(SummaryWriter::due(phases));
 }
 
-TEST(PhaseControl, PreparationStopsAtTheTimeCap) {
+TEST(Operations, PhaseControlPreparationStopsAtTheTimeCap) {
   RunContext run = tiny_run();
   PhaseControl phases;
   phases.start_prepare(run);
@@ -139,7 +139,7 @@ TEST(PhaseControl, PreparationStopsAtTheTimeCap) {
   EXPECT_EQ(phases.after_step(run), PhaseControl::Event::ShearStarted);
 }
 
-TEST(OutputRecorder, RowsCloseEveryObservableIntervalOfSteps) {
+TEST(Operations, OutputRecorderRowsCloseEveryObservableIntervalOfSteps) {
   const RunContext run = tiny_run();
   OutputRecorder recorder(run);
   const std::int64_t n = run.scene.observable_steps;
@@ -161,7 +161,7 @@ TEST(OutputRecorder, RowsCloseEveryObservableIntervalOfSteps) {
   EXPECT_EQ(recorder.pending().rows.size(), 2 * per_row);
 }
 
-TEST(OutputRecorder, FramesAtFrameIntervalStrainsOfTheWindow) {
+TEST(Operations, OutputRecorderFramesAtFrameIntervalStrainsOfTheWindow) {
   RunContext run = tiny_run();
   PhaseControl phases;
   phases.start_prepare(run);
@@ -187,7 +187,7 @@ TEST(OutputRecorder, FramesAtFrameIntervalStrainsOfTheWindow) {
   EXPECT_FALSE(recorder.frame_trigger(start).due(at_strain(1e9)));
 }
 
-TEST(AnalysisOperation, RunsEveryStepOfTheWindowWhenAsked) {
+TEST(Operations, AnalysisOperationRunsEveryStepOfTheWindowWhenAsked) {
   for (std::int64_t step : {1, 2, 3, 64, 65}) EXPECT_TRUE(AnalysisOperation::trigger().due(at_step(step)));
   RunContext run = tiny_run("[analysis]\nmsd = false\nvortices = false\n");
   AnalysisOperation analyses;
@@ -195,7 +195,7 @@ TEST(AnalysisOperation, RunsEveryStepOfTheWindowWhenAsked) {
   EXPECT_FALSE(analyses.active());
 }
 
-TEST(ProgressMeter, PrintsEveryTwoWallClockSeconds) {
+TEST(Operations, ProgressMeterPrintsEveryTwoWallClockSeconds) {
   const RunContext run = tiny_run();
   const PhaseControl phases;
   ProgressMeter progress;
@@ -213,7 +213,7 @@ TEST(ProgressMeter, PrintsEveryTwoWallClockSeconds) {
   EXPECT_DOUBLE_EQ(progress.measure_wall_seconds(), 3.0);
 }
 
-TEST(CheckpointOperation, WritesEveryCheckpointMinutes) {
+TEST(Operations, CheckpointOperationWritesEveryCheckpointMinutes) {
   const RunContext run = tiny_run();
   CheckpointOperation checkpoint(run.options.out_dir / "checkpoint.h5", to_toml(run.scene.config),
                                  run.scene.config.output.checkpoint_minutes);
@@ -225,7 +225,7 @@ TEST(CheckpointOperation, WritesEveryCheckpointMinutes) {
   EXPECT_TRUE(checkpoint.due(at_wall(7.2)));
 }
 
-TEST(CheckpointOperation, ComparesParsedConfigsButTheThreadCount) {
+TEST(Operations, CheckpointOperationComparesParsedConfigsButTheThreadCount) {
   const std::string base = to_toml(parse_config(kTinyScene, "tiny"));
   // The same scene written otherwise, or on another thread count, is the same run.
   EXPECT_FALSE(first_config_difference(base, kTinyScene));
