@@ -43,9 +43,9 @@ struct ExtremeCase {
                        ///< in the slow suite only (the window here is too short)
 };
 
-class Extreme : public ::testing::TestWithParam<ExtremeCase> {};
+class HardCases : public ::testing::TestWithParam<ExtremeCase> {};
 
-TEST_P(Extreme, StableBoundedAndServoedToP) {
+TEST_P(HardCases, ExtremeStableBoundedAndServoedToP) {
   const ExtremeCase& c = GetParam();
   const std::string measure = " --set run.measure_strain=" + std::to_string(c.measure_strain);
   const HardCaseResult r = run_hard_case(c.name, std::string(c.sets) + measure);
@@ -59,7 +59,7 @@ TEST_P(Extreme, StableBoundedAndServoedToP) {
 }
 
 INSTANTIATE_TEST_SUITE_P(
-    OneAtATime, Extreme,
+    OneAtATime, HardCases,
     ::testing::Values(
         ExtremeCase{"soft_k100", "--set contact.stiffness=100", 20, 0.25, 0.06},
         // Ten times the steps per strain of the others, and a sigma_yy so intermittent (bursts of
@@ -85,7 +85,7 @@ INSTANTIATE_TEST_SUITE_P(
 // (H growing for ever while sigma_yy > P, or shrinking while the gas carries no stress) nor
 // collapse: it dilates from packing 0.78 to about 0.55 in the 80 strains before the window (at 40
 // it is still dilating, and sigma_yy is 1.12 +/- 0.04 P).
-TEST(Collisional, InertialNumberOneKeepsTheCellBounded) {
+TEST(HardCases, CollisionalInertialNumberOneKeepsTheCellBounded) {
   const double measure = 40;
   const HardCaseResult r = run_hard_case(
       "collisional_I1",
@@ -114,7 +114,7 @@ TEST(Collisional, InertialNumberOneKeepsTheCellBounded) {
 // and 1.62 +/- 0.16 P (monodisperse, which jams in bursts); with the cap at 0.1 / t_i, 1.00
 // and 1.00. (Fixed: shear now has its own cap, normal_stress_rate_cap = 0.1 / t_i.) The pooled
 // tolerance is the t quantile of 3 x 19 degrees of freedom.
-TEST(Servo, MeanStressIsPInTheSmallestCells) {
+TEST(HardCases, ServoMeanStressIsPInTheSmallestCells) {
   for (const auto& [name, sets] :
        {std::pair<std::string, std::string>{"smallest", "--set cell.height=5.34"},
         {"smallest_monodisperse", "--set cell.height=4.63 --set grains.polydispersity=0"}}) {
@@ -159,7 +159,7 @@ void expect_refused(const testing::CommandResult& r, const std::string& key) {
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one message: " << r.err;
 }
 
-TEST(SmallestCell, JustBelowIsRefusedNamingCellHeight) {
+TEST(HardCases, SmallestCellJustBelowIsRefusedNamingCellHeight) {
   expect_refused(run_briefly("below", "--set cell.height=5.33"), "cell.height");
   // Soft contacts compress the packing further under P: their smallest cell is larger.
   expect_refused(run_briefly("soft-below", "--set cell.height=5.72 --set contact.stiffness=10"),
@@ -172,7 +172,7 @@ TEST(SmallestCell, JustBelowIsRefusedNamingCellHeight) {
   EXPECT_EQ(many.status, 0) << many.err;
 }
 
-TEST(SmallestCell, JustAboveRunsCorrectly) {
+TEST(HardCases, SmallestCellJustAboveRunsCorrectly) {
   for (const auto& [name, sets, overlap] :
        {std::tuple<std::string, std::string, double>{"smallest_H5.34", "--set cell.height=5.34",
                                                      0.05},
@@ -228,7 +228,7 @@ int expect_list_complete(const Simulation& sim, const std::string& where) {
   return touching;
 }
 
-TEST(SmallestCell, NeighbourListOnAFourByThreeGridMissesNoContact) {
+TEST(HardCases, SmallestCellNeighbourListOnAFourByThreeGridMissesNoContact) {
   for (const double p : {0.2, 0.5}) {
     Simulation sim;
     // About 4 x 3 list radii: 30 grains at p = 0.2, 40 at p = 0.5.
@@ -278,7 +278,7 @@ Wrapped wrapped(const LeesEdwardsBox& box, double x, double y, double vx) {
   return w;
 }
 
-TEST(Boundary, WrapIntoCellOnTheEdges) {
+TEST(HardCases, BoundaryWrapIntoCellOnTheEdges) {
   const LeesEdwardsBox box{kL, kH, kOffset, kShear};
   const double below_l = std::nextafter(kL, 0.0), below_h = std::nextafter(kH, 0.0);
   // Inside, on the lower edges and just below the upper ones: untouched.
@@ -327,7 +327,7 @@ TEST(Boundary, WrapIntoCellOnTheEdges) {
 // of the bottom crossing (x + offset, v_x + gamma_dot H), so the grain jumps by the offset along x
 // into whatever sits there. The right result is the point it is at: (x, 0) with its own v_x.
 // (Fixed in kernels/lees_edwards.h.)
-TEST(Boundary, GrainDriftingBelowZeroByLessThanAnUlpStaysPut) {
+TEST(HardCases, BoundaryGrainDriftingBelowZeroByLessThanAnUlpStaysPut) {
   const LeesEdwardsBox box{kL, kH, kOffset, kShear};
   for (const double y : {-1e-300, -1e-17, -0.25 * (kH - std::nextafter(kH, 0.0))}) {
     const Wrapped w = wrapped(box, 5.0, y, 1.0);
@@ -347,7 +347,7 @@ TEST(Boundary, GrainDriftingBelowZeroByLessThanAnUlpStaysPut) {
   EXPECT_NEAR(sim.grains.vx[k], 0.0, 1e-12);
 }
 
-TEST(Boundary, SeparationOnTheEdges) {
+TEST(HardCases, BoundarySeparationOnTheEdges) {
   for (const double offset : {0.0, kOffset, std::nextafter(kL, 0.0), kL}) {
     const LeesEdwardsBox box{kL, kH, offset, kShear};
     // Across x = 0 / x = L: the nearest copy is a hair away.
@@ -399,7 +399,7 @@ std::vector<GrainSpec> into_cell(std::vector<GrainSpec> grains, const LeesEdward
 // stored across x = 0, across y = 0 and across both, against the same cluster in the middle of the
 // cell: the Lees–Edwards cell is translation invariant, so the pair forces (normal, dashpot and
 // friction) agree at every step, while the corner grains cross the edges.
-TEST(Boundary, CornerClusterEqualsTheSameClusterInsideTheCell) {
+TEST(HardCases, BoundaryCornerClusterEqualsTheSameClusterInsideTheCell) {
   // Overlaps 0.013 (0-1) and 0.025 (1-3) to start with; 0-2 is 1e-4 apart and closing.
   const std::vector<GrainSpec> cluster = {{0.0, 0.0, 1.0, 0.3, -0.4, 0.5},
                                           {-1.03, 0.12, 1.1, 0.6, -0.1, -0.2},
@@ -450,7 +450,7 @@ TEST(Boundary, CornerClusterEqualsTheSameClusterInsideTheCell) {
 
 /// A free grain moved by exactly one step of the engine (no contact: a = 0, so v(n + 1/2) = v and
 /// the position advances by exactly dt v).
-TEST(Boundary, GrainsDriftingExactlyOntoTheEdges) {
+TEST(HardCases, BoundaryGrainsDriftingExactlyOntoTheEdges) {
   const auto p = testing::default_parameters(true);
   const double dt = p.dt;
   for (const double offset : {kOffset, kL}) {
@@ -541,7 +541,7 @@ Simulation million_strain_cell() {
   return sim;
 }
 
-TEST(MillionStrains, OffsetStaysReducedAndExact) {
+TEST(HardCases, MillionStrainsOffsetStaysReducedAndExact) {
   const Simulation sim = million_strain_cell();
   EXPECT_NEAR(sim.strain, 1e6, 20.0);
   EXPECT_EQ(sim.crossings, 0);
@@ -552,7 +552,7 @@ TEST(MillionStrains, OffsetStaysReducedAndExact) {
 // The sliding, rotating frictional pair of test_lees_edwards.cpp, straddling the top edge of a
 // cell whose offset is the one 1e6 strains left (and whose strain and time are 1e6 and 2e6 t_i),
 // against the same pair in the middle of the cell: the forces agree at every step of the contact.
-TEST(MillionStrains, ContactAcrossTheBoundaryEqualsTheInBoxMirror) {
+TEST(HardCases, MillionStrainsContactAcrossTheBoundaryEqualsTheInBoxMirror) {
   const Simulation old = million_strain_cell();
   const double offset = old.box.offset;
   // And an offset reduced from 1e6 L-equivalents added in double: it lands within ulp(1e7).
@@ -606,7 +606,7 @@ TEST(MillionStrains, ContactAcrossTheBoundaryEqualsTheInBoxMirror) {
 // A dense sheared packing continued at strain 1e6 (and time 1e7 t_i) steps exactly as at strain 0:
 // nothing in a step reads the accumulated strain or time; and with the offset reduced from 1e6
 // L-equivalents (within 1e-9 of the original) it keeps running without NaN or runaway overlaps.
-TEST(MillionStrains, DenseShearKeepsWorkingAtAMillionStrains) {
+TEST(HardCases, MillionStrainsDenseShearKeepsWorkingAtAMillionStrains) {
   Simulation fresh;
   testing::dense_packing(fresh, 120, 1.0, 0.8, true, 3, 0.3);
   Simulation aged = fresh;
@@ -664,7 +664,7 @@ bool is_number(const config_schema::KeySpec& spec) {
          !std::holds_alternative<std::string& (*)(SceneConfig&)>(spec.field);
 }
 
-TEST(Limits, EveryConfigRangeIsRefusedAtBothEnds) {
+TEST(HardCases, LimitsEveryConfigRangeIsRefusedAtBothEnds) {
   const auto dir = testing::fresh_directory("limits");
   const testing::RemoveOnExit cleanup(dir);
   testing::write_text(dir / "scene.toml", testing::kHardCaseScene);
@@ -717,7 +717,7 @@ TEST(Limits, EveryConfigRangeIsRefusedAtBothEnds) {
 }
 
 // Refusals that need more than one key, and the scene-level ones of src/engine/scene.cpp.
-TEST(Limits, SceneLevelRefusals) {
+TEST(HardCases, LimitsSceneLevelRefusals) {
   struct Refusal {
     const char* sets;
     const char* names;
@@ -760,7 +760,7 @@ TEST(Limits, SceneLevelRefusals) {
   }
 }
 
-TEST(Limits, DocumentedInLimitsMd) {
+TEST(HardCases, LimitsDocumentedInLimitsMd) {
   const std::string doc =
       testing::read_text(std::filesystem::path(SHEARCELL_SOURCE_DIR) / "docs" / "limits.md");
   ASSERT_FALSE(doc.empty());
@@ -771,8 +771,8 @@ TEST(Limits, DocumentedInLimitsMd) {
     EXPECT_NE(doc.find(quoted), std::string::npos) << spec.name << " is not in docs/limits.md";
   }
   for (const char* test :
-       {"Limits.EveryConfigRangeIsRefusedAtBothEnds", "Limits.SceneLevelRefusals",
-        "SmallestCell.JustBelowIsRefusedNamingCellHeight"})
+       {"HardCases.LimitsEveryConfigRangeIsRefusedAtBothEnds", "HardCases.LimitsSceneLevelRefusals",
+        "HardCases.SmallestCellJustBelowIsRefusedNamingCellHeight"})
     EXPECT_NE(doc.find(test), std::string::npos) << test;
 }
 
