@@ -21,6 +21,7 @@
 #include "cli_helpers.h"
 #include "engine_fixtures.h"
 #include "kernels/lees_edwards.h"
+#include "src/engine/block_statistics.h"
 #include "src/io/h5md_writer.h"
 #include "src/io/summary_json.h"
 
@@ -69,11 +70,6 @@ inline double student_t_998(int dof) {
   return 7.173;  // 4 degrees of freedom: 5 blocks, the fewest the driver uses
 }
 
-/// Blocks of the measured window (run_driver.cpp: floor(measure_strain) clamped to 5..25).
-inline int measure_blocks(double measure_strain) {
-  return static_cast<int>(std::clamp(std::floor(measure_strain), 5.0, 25.0));
-}
-
 /// Runs `shearcell run` on `scene` with `sets` (--set ... fragments) on one thread, and checks
 /// everything a sound run must satisfy whatever the physics: exit 0; every number finite; ids
 /// 0..N-1 once each; every frame holds N grains inside [0, L) x [0, H) with an offset in [0, L); no
@@ -83,6 +79,7 @@ inline HardCaseResult run_hard_case(const std::string& name, const std::string& 
                                     const std::string& scene = kHardCaseScene) {
   HardCaseResult out;
   const auto dir = fresh_directory("hard-" + name);
+  const RemoveOnExit cleanup(dir);
   write_text(dir / "scene.toml", scene);
   const auto start = std::chrono::steady_clock::now();
   const auto r = shearcell("run '" + (dir / "scene.toml").string() + "' --out '" +
@@ -197,7 +194,7 @@ inline void expect_pressure_servoed(const HardCaseResult& r, double measure_stra
                                     double max_error, const std::string& name) {
   if (!r.ran) return;
   const double ratio = r.summary.at("pressure_ratio"), err = r.summary.at("pressure_ratio_err");
-  const double t = student_t_998(measure_blocks(measure_strain) - 1);
+  const double t = student_t_998(static_cast<int>(measure_block_count(measure_strain)) - 1);
   EXPECT_LE(std::fabs(ratio - 1.0), t * err) << name << ": mean sigma_yy / P = " << ratio << " +/- "
                                              << err << " (tolerance " << t << " err)";
   EXPECT_GT(err, 0.0) << name;
