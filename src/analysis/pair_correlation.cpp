@@ -7,6 +7,8 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "src/core/block_error.h"
+
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -317,8 +319,6 @@ PairCorrelationResult PairCorrelationAccumulator::result() const {
 
   std::vector<std::int64_t> all, same;
   std::int64_t self_all = 0, self_same = 0;
-  double sum = 0.0;
-  std::size_t used = 0;
   for (std::size_t block = 0; block < block_snapshots_.size(); ++block) {
     double block_size = kNaN;
     if (block_snapshots_[block] > 0) {
@@ -326,22 +326,9 @@ PairCorrelationResult PairCorrelationAccumulator::result() const {
       block_size = size_of(all, same, self_all, self_same);
     }
     out.block_vortex_size.push_back(block_size);
-    if (std::isfinite(block_size)) {
-      sum += block_size;
-      ++used;
-    }
   }
-  if (used >= 2) {
-    const double mean = sum / static_cast<double>(used);
-    double squares = 0.0;
-    for (const double l : out.block_vortex_size) {
-      if (std::isfinite(l)) squares += (l - mean) * (l - mean);
-    }
-    out.vortex_size_err =
-        std::sqrt(squares / static_cast<double>(used - 1)) / std::sqrt(static_cast<double>(used));
-  } else {
-    out.vortex_size_err = kNaN;
-  }
+  // Over the blocks with a size; NaN below two.
+  out.vortex_size_err = finite_block_spread(out.block_vortex_size).standard_error_split_root();
   return out;
 }
 

@@ -25,8 +25,8 @@ PairCorrelationOptions pair_options(const SceneConfig& c, const LeesEdwardsBox& 
 
 std::vector<double> radius_by_id(const Simulation& sim) {
   const Grains& g = sim.grains;
-  std::vector<double> r(g.size());
-  for (std::size_t k = 0; k < g.size(); ++k) r[static_cast<std::size_t>(g.id[k])] = g.radius[k];
+  std::vector<double> r;
+  gather_in_id_order(g, g.radius, r);
   return r;
 }
 
@@ -87,27 +87,18 @@ void OnlineAnalysis::start(const Simulation& sim) {
 
 void OnlineAnalysis::gather_by_id(const Simulation& sim) {
   const Grains& g = sim.grains;
-  const std::size_t n = g.size();
-  x_.resize(n);
-  y_.resize(n);
-  vx_.resize(n);
-  vy_.resize(n);
   sim.full_step_velocities(fvx_, fvy_, fw_);
-  for (std::size_t k = 0; k < n; ++k) {
-    const auto id = static_cast<std::size_t>(g.id[k]);
-    x_[id] = g.x[k];
-    y_[id] = g.y[k];
-    vx_[id] = fvx_[k];
-    vy_[id] = fvy_[k];
-  }
+  gather_in_id_order(g, g.x, x_);
+  gather_in_id_order(g, g.y, y_);
+  gather_in_id_order(g, fvx_, vx_);
+  gather_in_id_order(g, fvy_, vy_);
 }
 
 void OnlineAnalysis::after_step(const Simulation& sim) {
   const std::int64_t since = sim.step - start_step_;
   if (msd_ && since % scene_.msd_steps == 0) {
     const Grains& g = sim.grains;
-    dy_.resize(g.size());
-    for (std::size_t k = 0; k < g.size(); ++k) dy_[static_cast<std::size_t>(g.id[k])] = g.displacement_y[k];
+    gather_in_id_order(g, g.displacement_y, dy_);
     const double interval = msd_->options().sample_interval;
     ThreadTeam::shared().park();  // the analyses run OpenMP regions (thread_team.h)
     msd_->add_sample(static_cast<double>(since / scene_.msd_steps) * interval, dy_);

@@ -49,9 +49,8 @@ void OutputRecorder::create_files(const RunContext& run, const std::string& conf
     if (!f) throw RunError("cannot write " + config_path.string());
   }
   const Grains& g = run.sim.grains;
-  std::vector<double> diameters(g.size());
-  for (std::size_t k = 0; k < g.size(); ++k)
-    diameters[static_cast<std::size_t>(g.id[k])] = 2.0 * g.radius[k] * units_.length;
+  std::vector<double> diameters;
+  gather_in_id_order(g, g.radius, diameters, [&](double r) { return 2.0 * r * units_.length; });
   io::H5mdWriter writer = io::H5mdWriter::create(path_, grain_count_, diameters, SHEARCELL_VERSION);
   writer.declare_observable("stress", {2, 2});
   written_rows_ = writer.row_counts();
@@ -95,20 +94,18 @@ void OutputRecorder::after_step(const RunContext& run, double measure_start_stra
 
 void OutputRecorder::write_frame(const Simulation& sim) {
   const Grains& g = sim.grains;
-  const std::size_t n = g.size();
   AlignedVector<double> vx, vy, w;
   sim.full_step_velocities(vx, vy, w);
-  std::vector<double> x(n), y(n), fvx(n), fvy(n), fw(n), dy(n);
+  std::vector<double> x, y, fvx, fvy, fw, dy;
   const UserUnits& u = units_;
-  for (std::size_t k = 0; k < n; ++k) {
-    const auto id = static_cast<std::size_t>(g.id[k]);
-    x[id] = g.x[k] * u.length;
-    y[id] = g.y[k] * u.length;
-    fvx[id] = vx[k] * u.velocity();
-    fvy[id] = vy[k] * u.velocity();
-    fw[id] = w[k] / u.time;
-    dy[id] = g.displacement_y[k] * u.length;
-  }
+  const auto length = [&](double v) { return v * u.length; };
+  const auto velocity = [&](double v) { return v * u.velocity(); };
+  gather_in_id_order(g, g.x, x, length);
+  gather_in_id_order(g, g.y, y, length);
+  gather_in_id_order(g, vx, fvx, velocity);
+  gather_in_id_order(g, vy, fvy, velocity);
+  gather_in_id_order(g, w, fw, [&](double v) { return v / u.time; });
+  gather_in_id_order(g, g.displacement_y, dy, length);
   PendingOutput::Frame f{sim.step, sim.time * u.time,
                          {{sim.box.length * u.length, 0.0}, {sim.box.offset * u.length, sim.box.height * u.length}},
                          std::move(x), std::move(y), std::move(fvx), std::move(fvy), std::move(fw)};

@@ -8,8 +8,7 @@
 namespace shearcell {
 
 SummaryWriter::SummaryWriter(const RunContext& run) {
-  const std::int64_t blocks =
-      std::clamp<std::int64_t>(std::llround(std::floor(run.scene.config.run.measure_strain)), 5, 25);
+  const std::int64_t blocks = measure_block_count(run.scene.config.run.measure_strain);
   for (auto* b : measure_blocks()) *b = BlockAccumulator(static_cast<std::size_t>(blocks));
 }
 
