@@ -52,10 +52,10 @@ inline double pair_damping(double damping_ratio, double stiffness, double mass_i
 
 /// The contact-law parameters every pair shares (units of d, rho, P).
 struct ContactParameters {
-  double normal_stiffness = 1000.0;      ///< k_n / P
-  double tangential_stiffness = 500.0;   ///< k_t / P
-  double friction = 0.5;                 ///< mu
-  double damping_ratio = 0.0;            ///< zeta, solved so that the clipped law restitutes e
+  double normal_stiffness = 1000.0;     ///< k_n / P
+  double tangential_stiffness = 500.0;  ///< k_t / P
+  double friction = 0.5;                ///< mu
+  double damping_ratio = 0.0;           ///< zeta, solved so that the clipped law restitutes e
 };
 
 /// Compile-time selection of the effects a scene pays for. A frictionless law carries no tangential

@@ -1,19 +1,19 @@
 #pragma once
-// The Lees–Edwards bi-periodic cell. This header holds the only code that forms a pair separation or
-// a relative velocity: every kernel (forces, neighbour build, stress, analysis) calls it, so the
+// The Lees–Edwards bi-periodic cell. This header holds the only code that forms a pair separation
+// or a relative velocity: every kernel (forces, neighbour build, stress, analysis) calls it, so the
 // image convention is written once.
 //
-// Cell [0, L) x [0, H); x along the flow, y across it. The image above (y + H) is shifted by +offset
-// in x and moves gamma_dot * H faster in x than the cell.
+// Cell [0, L) x [0, H); x along the flow, y across it. The image above (y + H) is shifted by
+// +offset in x and moves gamma_dot * H faster in x than the cell.
 #include <cmath>
 
 namespace shearcell {
 
 struct LeesEdwardsBox {
-  double length = 1.0;          ///< L, along the flow (x), in d
-  double height = 1.0;          ///< H, across the flow (y), in d
-  double offset = 0.0;          ///< x shift of the image above, kept in [0, L)
-  double shear_rate = 0.0;      ///< gamma_dot, in 1/t_i
+  double length = 1.0;      ///< L, along the flow (x), in d
+  double height = 1.0;      ///< H, across the flow (y), in d
+  double offset = 0.0;      ///< x shift of the image above, kept in [0, L)
+  double shear_rate = 0.0;  ///< gamma_dot, in 1/t_i
   double image_velocity() const { return shear_rate * height; }  ///< x velocity of the image above
 };
 
@@ -45,8 +45,8 @@ struct PairSeparation {
   int image;  ///< j is taken from the image k cells down: (x_j - k offset, y_j - k H)
 };
 
-/// r_ij = r_j(image) - r_i. With k = round((y_j - y_i) / H), j's copy at y_j - k H, x_j - k offset is
-/// the nearest in y; x is then wrapped by L. Valid for |dy| < H / 2 and |dx| < L / 2.
+/// r_ij = r_j(image) - r_i. With k = round((y_j - y_i) / H), j's copy at y_j - k H, x_j - k offset
+/// is the nearest in y; x is then wrapped by L. Valid for |dy| < H / 2 and |dx| < L / 2.
 inline PairSeparation separation(const LeesEdwardsBox& box, double xi, double yi, double xj,
                                  double yj) {
   double dy = yj - yi;
@@ -72,7 +72,8 @@ inline double streaming_velocity(const LeesEdwardsBox& box, double y) {
 
 /// Brings a grain back into the cell after a drift: crossing y = H shifts x by -offset and v_x by
 /// -gamma_dot H (the mirror for y < 0); x is then wrapped into [0, L). Returns the y image index
-/// removed (+1 crossed the top, -1 the bottom, 0 none), so callers can keep unwrapped displacements.
+/// removed (+1 crossed the top, -1 the bottom, 0 none), so callers can keep unwrapped
+/// displacements.
 inline int wrap_into_cell(const LeesEdwardsBox& box, double& x, double& y, double& vx) {
   int crossed = 0;
   if (y >= box.height) {

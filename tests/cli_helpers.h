@@ -20,7 +20,8 @@ struct CommandResult {
 /// An empty scratch directory of this name under the temporary directory (one per process);
 /// pair it with a RemoveOnExit so that it goes when the test does.
 inline std::filesystem::path fresh_directory(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("shearcell-test-" + name + "-" + std::to_string(::getpid()));
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("shearcell-test-" + name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
@@ -59,7 +60,8 @@ inline void write_text(const std::filesystem::path& p, const std::string& text) 
 /// Runs `shearcell ARGS` (a shell fragment), capturing stderr; stdout is discarded.
 inline CommandResult shearcell(const std::string& args, const std::filesystem::path& scratch) {
   const auto err = scratch / "stderr.txt";
-  const std::string cmd = std::string("'") + SHEARCELL_BINARY + "' " + args + " > /dev/null 2> '" + err.string() + "'";
+  const std::string cmd =
+      std::string("'") + SHEARCELL_BINARY + "' " + args + " > /dev/null 2> '" + err.string() + "'";
   const int raw = std::system(cmd.c_str());
   CommandResult r;
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);

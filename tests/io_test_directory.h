@@ -15,8 +15,8 @@ class IoTestDirectory : public ::testing::Test {
   void SetUp() override {
     const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
     directory_ = std::filesystem::temp_directory_path() /
-                 ("shearcell_test_" + std::string(test->test_suite_name()) + "_" + std::to_string(::getpid()) +
-                  "_" + test->name());
+                 ("shearcell_test_" + std::string(test->test_suite_name()) + "_" +
+                  std::to_string(::getpid()) + "_" + test->name());
     std::filesystem::remove_all(directory_);
     std::filesystem::create_directories(directory_);
   }

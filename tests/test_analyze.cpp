@@ -31,14 +31,15 @@ snapshots = 30
 fit_from = 1.0
 )");
   const auto out = dir / "out";
-  auto r = testing::shearcell("run '" + (dir / "scene.toml").string() + "' --out '" + out.string() + "' --quiet", dir);
+  auto r = testing::shearcell(
+      "run '" + (dir / "scene.toml").string() + "' --out '" + out.string() + "' --quiet", dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const auto online = io::SummaryJson::read_numbers(out / "summary.json");
   r = testing::shearcell("analyze '" + out.string() + "' --quiet", dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const auto offline = io::SummaryJson::read_numbers(out / "summary.json");
-  for (const char* key : {"vortex_size", "vortex_size_err", "vortex_count", "vortex_fraction_of_grains",
-                          "vortex_snapshots"}) {
+  for (const char* key : {"vortex_size", "vortex_size_err", "vortex_count",
+                          "vortex_fraction_of_grains", "vortex_snapshots"}) {
     ASSERT_TRUE(std::isfinite(online.at(key))) << key;
     EXPECT_EQ(online.at(key), offline.at(key)) << key;
   }

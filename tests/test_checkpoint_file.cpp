@@ -1,8 +1,6 @@
 // checkpoint.h5: bit-exact round trips, atomic replacement, and clear refusals of every kind of
 // bad file (truncated, corrupted, foreign, not HDF5, missing).
 #include <gtest/gtest.h>
-
-#include "io_test_directory.h"
 #include <unistd.h>
 
 #include <bit>
@@ -13,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "io_test_directory.h"
 #include "src/core/errors.h"
 #include "src/io/checkpoint_file.h"
 #include "src/io/hdf5.h"

@@ -168,8 +168,9 @@ std::map<std::string, std::vector<double>> run_contents(const std::filesystem::p
 
 std::map<std::string, double> summary_without_timing(const std::filesystem::path& file) {
   auto m = io::SummaryJson::read_numbers(file);
-  for (const char* k : {"wall_seconds", "particle_steps_per_second", "threads",
-                        "analysis_wall_seconds", "analysis_cost_fraction", "transient_wall_fraction"})
+  for (const char* k :
+       {"wall_seconds", "particle_steps_per_second", "threads", "analysis_wall_seconds",
+        "analysis_cost_fraction", "transient_wall_fraction"})
     m.erase(k);
   return m;
 }
@@ -331,9 +332,11 @@ namespace {
 
 TEST(Cli, AutomaticThreadRuleIsTheDocumentedOne) {
   // INTERFACE.md states the rule of run.threads = 0; the constant the engine uses must be it.
-  const std::string doc = testing::read_text(std::filesystem::path(SHEARCELL_SOURCE_DIR) / "INTERFACE.md");
+  const std::string doc =
+      testing::read_text(std::filesystem::path(SHEARCELL_SOURCE_DIR) / "INTERFACE.md");
   const std::string grains = std::to_string(kGrainsPerAutomaticThread);
-  const std::string written = grains.substr(0, grains.size() - 3) + "," + grains.substr(grains.size() - 3);
+  const std::string written =
+      grains.substr(0, grains.size() - 3) + "," + grains.substr(grains.size() - 3);
   EXPECT_NE(doc.find("at most one per " + written + " grains"), std::string::npos) << written;
   EXPECT_EQ(automatic_thread_count(kGrainsPerAutomaticThread - 1, 8), 1);
   EXPECT_EQ(automatic_thread_count(2 * kGrainsPerAutomaticThread, 8), 2);

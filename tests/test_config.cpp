@@ -116,8 +116,8 @@ std::string read_file(const fs::path& path) {
 
 TEST(Config, DefaultsEmptyTextGivesTheDefaults) {
   ASSERT_NO_FATAL_FAILURE(expect_identical(parse_config("", "empty.toml"), SceneConfig{}));
-  ASSERT_NO_FATAL_FAILURE(
-      expect_identical(parse_config("# only a comment\n\n[contact]\n", "sparse.toml"), SceneConfig{}));
+  ASSERT_NO_FATAL_FAILURE(expect_identical(
+      parse_config("# only a comment\n\n[contact]\n", "sparse.toml"), SceneConfig{}));
 }
 
 TEST(Config, DefaultsDefaultsAreTheDocumentedOnes) {

@@ -2,8 +2,6 @@
 // frames in id order, observables, analysis rewrites, and a resume that reproduces an
 // uninterrupted run's datasets bit for bit.
 #include <gtest/gtest.h>
-
-#include "io_test_directory.h"
 #include <unistd.h>
 
 #include <cstring>
@@ -12,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "io_test_directory.h"
 #include "src/core/errors.h"
 #include "src/io/h5md_writer.h"
 

@@ -1,8 +1,6 @@
 // The RAII layer over HDF5: handles close, datasets grow and shrink, attributes round-trip, and
 // failures become exceptions that name the file instead of HDF5 error dumps on stderr.
 #include <gtest/gtest.h>
-
-#include "io_test_directory.h"
 #include <unistd.h>
 
 #include <array>
@@ -12,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "io_test_directory.h"
 #include "src/core/errors.h"
 #include "src/io/hdf5.h"
 

@@ -37,8 +37,8 @@ pid_t start_run(const std::filesystem::path& config, const std::filesystem::path
   const pid_t pid = fork();
   if (pid == 0) {
     const std::string c = config.string(), o = out.string();
-    execl(SHEARCELL_BINARY, SHEARCELL_BINARY, "run", c.c_str(), "--out", o.c_str(), "--quiet", "--threads", "1",
-          static_cast<char*>(nullptr));
+    execl(SHEARCELL_BINARY, SHEARCELL_BINARY, "run", c.c_str(), "--out", o.c_str(), "--quiet",
+          "--threads", "1", static_cast<char*>(nullptr));
     _exit(127);
   }
   return pid;
@@ -52,15 +52,16 @@ int wait_status(pid_t pid) {
 
 std::map<std::string, double> without_timing(const std::filesystem::path& f) {
   auto m = io::SummaryJson::read_numbers(f);
-  for (const char* k : {"wall_seconds", "particle_steps_per_second", "analysis_wall_seconds", "analysis_cost_fraction",
-                        "transient_wall_fraction"})
+  for (const char* k : {"wall_seconds", "particle_steps_per_second", "analysis_wall_seconds",
+                        "analysis_cost_fraction", "transient_wall_fraction"})
     m.erase(k);
   return m;
 }
 
 void expect_same(const std::map<std::string, double>& a, const std::map<std::string, double>& b) {
   ASSERT_EQ(a.size(), b.size());
-  for (const auto& [k, v] : a) EXPECT_TRUE(v == b.at(k) || (std::isnan(v) && std::isnan(b.at(k)))) << k;
+  for (const auto& [k, v] : a)
+    EXPECT_TRUE(v == b.at(k) || (std::isnan(v) && std::isnan(b.at(k)))) << k;
 }
 
 class Interrupt : public ::testing::Test {
@@ -92,13 +93,18 @@ class Interrupt : public ::testing::Test {
     EXPECT_EQ(wait_status(pid), expected_status);
     ASSERT_TRUE(std::filesystem::exists(out / "checkpoint.h5"));
     // At most one checkpoint interval (0.004 min = 0.24 s, plus a loaded machine's slack) is lost.
-    const double age = std::chrono::duration<double>(killed - std::filesystem::last_write_time(out / "checkpoint.h5")).count();
+    const double age = std::chrono::duration<double>(
+                           killed - std::filesystem::last_write_time(out / "checkpoint.h5"))
+                           .count();
     EXPECT_LT(age, 0.24 + 1.0) << "the newest checkpoint is " << age << " s older than the signal";
-    ASSERT_FALSE(std::filesystem::exists(out / "summary.json")) << "the run finished before the signal";
-    const auto r = testing::shearcell(
-        "run '" + (*dir_ / "scene.toml").string() + "' --out '" + out.string() + "' --quiet --threads 1 --resume", *dir_);
+    ASSERT_FALSE(std::filesystem::exists(out / "summary.json"))
+        << "the run finished before the signal";
+    const auto r = testing::shearcell("run '" + (*dir_ / "scene.toml").string() + "' --out '" +
+                                          out.string() + "' --quiet --threads 1 --resume",
+                                      *dir_);
     ASSERT_EQ(r.status, 0) << r.err;
-    expect_same(without_timing(*dir_ / "straight" / "summary.json"), without_timing(out / "summary.json"));
+    expect_same(without_timing(*dir_ / "straight" / "summary.json"),
+                without_timing(out / "summary.json"));
   }
 };
 std::filesystem::path* Interrupt::dir_ = nullptr;
@@ -121,11 +127,14 @@ TEST_F(Interrupt, TruncatedOrCorruptedCheckpointIsRefused) {
     std::filesystem::remove_all(copy);
     std::filesystem::copy(out, copy);
     std::string bytes = original;
-    if (std::string(damage) == "truncate") bytes.resize(bytes.size() / 2);
-    else bytes[bytes.size() * 3 / 4] ^= 0x5a;
+    if (std::string(damage) == "truncate")
+      bytes.resize(bytes.size() / 2);
+    else
+      bytes[bytes.size() * 3 / 4] ^= 0x5a;
     testing::write_text(copy / "checkpoint.h5", bytes);
-    const auto r = testing::shearcell(
-        "run '" + (*dir_ / "scene.toml").string() + "' --out '" + copy.string() + "' --quiet --resume", *dir_);
+    const auto r = testing::shearcell("run '" + (*dir_ / "scene.toml").string() + "' --out '" +
+                                          copy.string() + "' --quiet --resume",
+                                      *dir_);
     EXPECT_EQ(r.status, 2) << damage << ": " << r.err;
     EXPECT_NE(r.err.find("checkpoint"), std::string::npos) << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;

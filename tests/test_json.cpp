@@ -97,8 +97,11 @@ TEST_F(JsonTest, SummaryWholeDoublesKeepTheirTypeThroughTheText) {
 
 TEST_F(JsonTest, SummaryWritesBytesThatAreNotUtf8AsReplacementCharacters) {
   SummaryJson summary;
-  summary.set("label", std::string("a\xff" "b"));
-  EXPECT_EQ(summary.to_string(), "{\n  \"label\": \"a\xef\xbf\xbd" "b\"\n}\n");
+  summary.set("label", std::string("a\xff"
+                                   "b"));
+  EXPECT_EQ(summary.to_string(),
+            "{\n  \"label\": \"a\xef\xbf\xbd"
+            "b\"\n}\n");
 }
 
 TEST_F(JsonTest, WritesAtomicallyAndReadsNumbersBack) {

@@ -98,9 +98,9 @@ struct MirrorPair {
     const double shift = 9.985 - i_in.y;
     GrainSpec i_x = i_in, j_x = j_in;
     i_x.y += shift;
-    j_x.y += shift - kH;                     // j above the top, stored in the cell
-    j_x.x -= kOffset;                        // at x - offset
-    j_x.vx -= kShear * kH;                   // and moving gamma_dot H slower
+    j_x.y += shift - kH;    // j above the top, stored in the cell
+    j_x.x -= kOffset;       // at x - offset
+    j_x.vx -= kShear * kH;  // and moving gamma_dot H slower
     testing::set_up(across, {i_x, j_x}, {kL, kH, kOffset, kShear}, p);
   }
 };
@@ -152,8 +152,18 @@ TEST(LeesEdwards, TangentialSpringSurvivesACrossing) {
 // ties go to even, values either side of a half integer and the largest separations a cell can hold
 // round as nearbyint does, in both signs; so is nearest_integer, whichever it is in this build.
 TEST(LeesEdwards, NearestIntegerRoundsAsNearbyint) {
-  std::vector<double> values = {0.0, 0.25, 0.5, 1.5, 2.5, 0.49999999999999994, 1.0000000000000002,
-                                3.4999999999999996, 7.5, 1e6 + 0.5, 0x1p50 + 0.5, 0x1p51 - 0.5};
+  std::vector<double> values = {0.0,
+                                0.25,
+                                0.5,
+                                1.5,
+                                2.5,
+                                0.49999999999999994,
+                                1.0000000000000002,
+                                3.4999999999999996,
+                                7.5,
+                                1e6 + 0.5,
+                                0x1p50 + 0.5,
+                                0x1p51 - 0.5};
   for (int k = -64; k <= 64; ++k) {
     values.push_back(k / 8.0);
     values.push_back(std::nextafter(k + 0.5, 1e300));

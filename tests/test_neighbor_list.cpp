@@ -39,7 +39,8 @@ TEST(NeighborList, NoTouchingPairIsMissingUnderLongShear) {
         if (s.dx * s.dx + s.dy * s.dy >= reach * reach) continue;
         ++checked;
         image_pairs += s.image != 0;
-        const std::pair<std::int64_t, std::int64_t> key{std::min(g.id[i], g.id[j]), std::max(g.id[i], g.id[j])};
+        const std::pair<std::int64_t, std::int64_t> key{std::min(g.id[i], g.id[j]),
+                                                        std::max(g.id[i], g.id[j])};
         ASSERT_TRUE(listed.count(key)) << "touching pair " << key.first << "-" << key.second
                                        << " missing from the list at step " << k;
       }

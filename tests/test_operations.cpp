@@ -40,9 +40,15 @@ RunContext tiny_run(const std::string& extra = "") {
   return RunContext(parse_config(std::string(kTinyScene) + extra, "tiny"), options);
 }
 
-Moment at_step(std::int64_t step) { return {step, 0.0, 0.0}; }
-Moment at_strain(double strain) { return {0, strain, 0.0}; }
-Moment at_wall(double seconds) { return {0, 0.0, seconds}; }
+Moment at_step(std::int64_t step) {
+  return {step, 0.0, 0.0};
+}
+Moment at_strain(double strain) {
+  return {0, strain, 0.0};
+}
+Moment at_wall(double seconds) {
+  return {0, 0.0, seconds};
+}
 
 TEST(Operations, TriggerPeriodicFiresAtMultiplesOfItsPeriod) {
   const Trigger t = Trigger::periodic(64);
@@ -84,7 +90,7 @@ TEST(Operations, PhaseControlSettleRuleNeedsAnUnbrokenHold) {
   double since = -1;
   EXPECT_FALSE(held_for(true, 1.0, 5.0, since));
   EXPECT_EQ(since, 1.0);
-  EXPECT_FALSE(held_for(true, 6.0, 5.0, since));  // not longer than the hold yet
+  EXPECT_FALSE(held_for(true, 6.0, 5.0, since));   // not longer than the hold yet
   EXPECT_FALSE(held_for(false, 6.5, 5.0, since));  // a break starts it again
   EXPECT_LT(since, 0);
   EXPECT_FALSE(held_for(true, 7.0, 5.0, since));
@@ -151,7 +157,8 @@ TEST(Operations, OutputRecorderRowsCloseEveryObservableIntervalOfSteps) {
   s.step = n;
   recorder.on_sample(s, Phase::Steady);
   const std::size_t per_row = recorder.pending().rows.size();
-  EXPECT_EQ(per_row, 8u);  // strain, phase, cell_height, offset, stress, packing, coordination, kinetic
+  EXPECT_EQ(per_row,
+            8u);  // strain, phase, cell_height, offset, stress, packing, coordination, kinetic
   EXPECT_EQ(recorder.row_trigger().step_mark(), n);
   s.step = 2 * n - 1;
   recorder.on_sample(s, Phase::Steady);
@@ -188,7 +195,8 @@ TEST(Operations, OutputRecorderFramesAtFrameIntervalStrainsOfTheWindow) {
 }
 
 TEST(Operations, AnalysisOperationRunsEveryStepOfTheWindowWhenAsked) {
-  for (std::int64_t step : {1, 2, 3, 64, 65}) EXPECT_TRUE(AnalysisOperation::trigger().due(at_step(step)));
+  for (std::int64_t step : {1, 2, 3, 64, 65})
+    EXPECT_TRUE(AnalysisOperation::trigger().due(at_step(step)));
   RunContext run = tiny_run("[analysis]\nmsd = false\nvortices = false\n");
   AnalysisOperation analyses;
   analyses.start(run);
@@ -230,13 +238,16 @@ TEST(Operations, CheckpointOperationComparesParsedConfigsButTheThreadCount) {
   // The same scene written otherwise, or on another thread count, is the same run.
   EXPECT_FALSE(first_config_difference(base, kTinyScene));
   EXPECT_FALSE(first_config_difference(base, std::string(kTinyScene) + "[neighbor]\nskin = 0.3\n"));
-  EXPECT_FALSE(first_config_difference(base, to_toml(parse_config(kTinyScene, "tiny", {"run.threads=2"}))));
-  const auto d = first_config_difference(base, to_toml(parse_config(kTinyScene, "tiny", {"flow.inertial_number=0.2"})));
+  EXPECT_FALSE(
+      first_config_difference(base, to_toml(parse_config(kTinyScene, "tiny", {"run.threads=2"}))));
+  const auto d = first_config_difference(
+      base, to_toml(parse_config(kTinyScene, "tiny", {"flow.inertial_number=0.2"})));
   ASSERT_TRUE(d);
   EXPECT_EQ(d->rfind("flow.inertial_number", 0), 0u) << *d;
   EXPECT_NE(d->find("0.1"), std::string::npos) << *d;
   EXPECT_NE(d->find("0.2"), std::string::npos) << *d;
-  const auto auto_strain = first_config_difference(base, to_toml(parse_config(kTinyScene, "tiny", {"run.steady_strain=auto"})));
+  const auto auto_strain = first_config_difference(
+      base, to_toml(parse_config(kTinyScene, "tiny", {"run.steady_strain=auto"})));
   ASSERT_TRUE(auto_strain);
   EXPECT_EQ(auto_strain->rfind("run.steady_strain", 0), 0u) << *auto_strain;
   EXPECT_THROW(first_config_difference("[cell]\nheight = -1\n", base), InputError);

@@ -29,8 +29,8 @@ frame_interval = 0.1
 msd = false
 vortices = false
 )");
-  const auto r = testing::shearcell("run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "out").string() +
-                                        "' --quiet --threads 1",
+  const auto r = testing::shearcell("run '" + (dir / "scene.toml").string() + "' --out '" +
+                                        (dir / "out").string() + "' --quiet --threads 1",
                                     dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const auto s = io::SummaryJson::read_numbers(dir / "out" / "summary.json");

@@ -19,9 +19,10 @@ namespace {
 std::map<std::string, double> run(const std::filesystem::path& dir, const std::string& name,
                                   const std::string& config, const std::string& sets) {
   const auto out = dir / name;
-  const auto r = testing::shearcell("run '" + std::string(SHEARCELL_SOURCE_DIR) + "/configs/" + config +
-                                        "' --out '" + out.string() + "' --quiet --threads 1 " + sets,
-                                    dir);
+  const auto r =
+      testing::shearcell("run '" + std::string(SHEARCELL_SOURCE_DIR) + "/configs/" + config +
+                             "' --out '" + out.string() + "' --quiet --threads 1 " + sets,
+                         dir);
   EXPECT_EQ(r.status, 0) << r.err;
   return io::SummaryJson::read_numbers(out / "summary.json");
 }
@@ -31,7 +32,8 @@ const char* kNoAnalyses = " --set analysis.msd=false --set analysis.vortices=fal
 TEST(SteadyDetection, QuickSceneIsSteadyByStrainFive) {
   const auto dir = testing::fresh_directory("steady-quick");
   const testing::RemoveOnExit cleanup(dir);
-  const auto s = run(dir, "quick", "quick.toml", std::string("--set run.measure_strain=1") + kNoAnalyses);
+  const auto s =
+      run(dir, "quick", "quick.toml", std::string("--set run.measure_strain=1") + kNoAnalyses);
   EXPECT_EQ(s.at("steady_detected"), 1.0);
   EXPECT_LE(s.at("strain_steady"), 5.0);
   EXPECT_GE(s.at("strain_steady"), 2.0);  // the rule decides after 2 strains at the earliest
@@ -55,27 +57,32 @@ TEST(SteadyDetection, AutomaticTransientIsUnbiased) {
   const testing::RemoveOnExit cleanup(dir);
   std::vector<double> mu_auto, mu_fixed, phi_auto, phi_fixed, strain_auto;
   for (int seed = 1; seed <= 6; ++seed) {
-    const std::string common = " --set run.measure_strain=10 --set run.seed=" + std::to_string(seed) + kNoAnalyses;
+    const std::string common =
+        " --set run.measure_strain=10 --set run.seed=" + std::to_string(seed) + kNoAnalyses;
     const auto a = run(dir, "auto" + std::to_string(seed), "quick.toml", common);
-    const auto f = run(dir, "fixed" + std::to_string(seed), "quick.toml", "--set run.steady_strain=20" + common);
+    const auto f = run(dir, "fixed" + std::to_string(seed), "quick.toml",
+                       "--set run.steady_strain=20" + common);
     mu_auto.push_back(a.at("effective_friction"));
     mu_fixed.push_back(f.at("effective_friction"));
     phi_auto.push_back(a.at("packing_fraction"));
     phi_fixed.push_back(f.at("packing_fraction"));
     strain_auto.push_back(a.at("strain_steady"));
   }
-  for (const auto& [name, a, f] : {std::tuple{"mu_eff", over_seeds(mu_auto), over_seeds(mu_fixed)},
-                                   std::tuple{"phi", over_seeds(phi_auto), over_seeds(phi_fixed)}}) {
+  for (const auto& [name, a, f] :
+       {std::tuple{"mu_eff", over_seeds(mu_auto), over_seeds(mu_fixed)},
+        std::tuple{"phi", over_seeds(phi_auto), over_seeds(phi_fixed)}}) {
     const double error = std::hypot(a.error, f.error);
     EXPECT_LT(std::fabs(a.mean - f.mean), 3 * error)
-        << name << ": auto " << a.mean << " +/- " << a.error << ", fixed " << f.mean << " +/- " << f.error;
+        << name << ": auto " << a.mean << " +/- " << a.error << ", fixed " << f.mean << " +/- "
+        << f.error;
   }
   // And it saves strain: the automatic transient ends well before the fixed one.
   EXPECT_LT(over_seeds(strain_auto).mean, 8.0);
 }
 
 /// Mean of an observable over rows of one phase whose strain lies in [from, to).
-double phase_mean(const io::H5mdReader& reader, const std::string& name, int phase, double from, double to) {
+double phase_mean(const io::H5mdReader& reader, const std::string& name, int phase, double from,
+                  double to) {
   const auto value = reader.read_observable(name).value;
   const auto strain = reader.read_observable("strain").value;
   const auto phases = reader.read_observable("phase").value;
@@ -102,9 +109,10 @@ TEST(SteadyDetection, SlowTransientIsNotCutShort) {
   EXPECT_EQ(a.at("steady_detected"), 1.0);
   const double error = std::hypot(a.at("packing_fraction_err"), f.at("packing_fraction_err"));
   EXPECT_LT(std::fabs(a.at("packing_fraction") - f.at("packing_fraction")), 3 * error)
-      << "auto " << a.at("packing_fraction") << " (steady at strain " << a.at("strain_steady") << "), fixed "
-      << f.at("packing_fraction");
-  const double mu_error = std::hypot(a.at("effective_friction_err"), f.at("effective_friction_err"));
+      << "auto " << a.at("packing_fraction") << " (steady at strain " << a.at("strain_steady")
+      << "), fixed " << f.at("packing_fraction");
+  const double mu_error =
+      std::hypot(a.at("effective_friction_err"), f.at("effective_friction_err"));
   EXPECT_LT(std::fabs(a.at("effective_friction") - f.at("effective_friction")), 3 * mu_error);
   // The early window: strains 3 to 23 of the shear phase of the same automatic run (the
   // observable strain counts from the start of shear).

@@ -37,7 +37,9 @@ TEST(SteadyState, MserKeepsAStationarySeriesWhole) {
   EXPECT_GE(kept_whole, 30);  // white noise is mostly kept whole
 }
 
-TEST(SteadyState, MserOfAShortSeriesIsZero) { EXPECT_EQ(mser_truncation({1, 2, 3}, 6), 0u); }
+TEST(SteadyState, MserOfAShortSeriesIsZero) {
+  EXPECT_EQ(mser_truncation({1, 2, 3}, 6), 0u);
+}
 
 TEST(SteadyState, TrendTestSeesADriftAboveTheNoise) {
   // A drift of 10 noise deviations over 20 blocks: the slope is many of its errors.
@@ -112,11 +114,14 @@ TEST(SteadyState, ASlowRelaxationIsNotCutShort) {
   // it when the detector declares steady state must be below the noise.
   for (const double tau : {4.0, 12.0, 24.0}) {
     for (std::uint64_t seed = 1; seed <= 30; ++seed) {
-      auto phi = [tau](long long b) { return 0.84 - 0.06 * (1 - std::exp(-static_cast<double>(b) / tau)); };
+      auto phi = [tau](long long b) {
+        return 0.84 - 0.06 * (1 - std::exp(-static_cast<double>(b) / tau));
+      };
       const long long b = blocks_until_steady(phi, 0.002, seed, 2000);
       ASSERT_GT(b, 0) << "seed " << seed;
       const double remaining = 0.06 * std::exp(-static_cast<double>(b) / tau);
-      EXPECT_LT(remaining, 0.002) << "tau " << tau << ", seed " << seed << ": steady at block " << b;
+      EXPECT_LT(remaining, 0.002) << "tau " << tau << ", seed " << seed << ": steady at block "
+                                  << b;
     }
   }
 }

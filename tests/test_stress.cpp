@@ -33,8 +33,9 @@ TEST(Stress, ContactNetworkEqualsHandComputation) {
   const double ax = 4.0, ay = 9.6, bx = 4.95, by = 9.6;
   const double cx = 4.5 + 0.3, cy = 9.6 + 0.8 - H;  // above the top, stored through its image
   const double offset = 1.7;
-  testing::set_up(sim, {GrainSpec{ax, ay, 1.0}, GrainSpec{bx, by, 1.0}, GrainSpec{cx - offset + L, cy, 1.2}},
-                  {L, H, offset, 0.0}, p);
+  testing::set_up(
+      sim, {GrainSpec{ax, ay, 1.0}, GrainSpec{bx, by, 1.0}, GrainSpec{cx - offset + L, cy, 1.2}},
+      {L, H, offset, 0.0}, p);
   const Sample s = first_sample(sim);
   // Hand computation, with each pair's branch vector from its geometry.
   double sxx = 0, sxy = 0, syx = 0, syy = 0;
@@ -67,7 +68,8 @@ TEST(Stress, KineticPartUsesTheFluctuatingVelocity) {
   const auto p = testing::default_parameters(false);
   const double L = 10, H = 10, shear = 0.3;
   // No contacts: v(n) = v exactly. The streaming flow gamma_dot (y - H/2) is removed.
-  const std::vector<GrainSpec> g{{2, 2, 1.0, 0.5, 0.2}, {6, 7, 0.8, -0.1, 0.3}, {8, 4, 1.2, 0.0, -0.4}};
+  const std::vector<GrainSpec> g{
+      {2, 2, 1.0, 0.5, 0.2}, {6, 7, 0.8, -0.1, 0.3}, {8, 4, 1.2, 0.0, -0.4}};
   testing::set_up(sim, g, {L, H, 0.0, shear}, p);
   const Sample s = first_sample(sim);
   double kxx = 0, kxy = 0, kyy = 0;

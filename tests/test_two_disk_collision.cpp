@@ -36,7 +36,8 @@ Collision collide(double d0, double d1, double speed, double angle, double mu, d
   SimulationParameters p;
   p.law = make_contact_parameters(1000.0, restitution, mu, 0.5);
   p.friction = mu > 0;
-  const double tc_min = contact_durations(effective_mass(0.8, 0.8), 1000.0, p.law.damping_ratio).half_period;
+  const double tc_min =
+      contact_durations(effective_mass(0.8, 0.8), 1000.0, p.law.damping_ratio).half_period;
   p.dt = timestep_fraction * tc_min;
   p.sample_interval = 1000000;
   sim.box = {12.0, 12.0, 0.0, 0.0};
@@ -59,10 +60,13 @@ Collision collide(double d0, double d1, double speed, double angle, double mu, d
     const auto& m = sim.grains.mass;
     px = m[0] * vx[0] + m[1] * vx[1];
     py = m[0] * vy[0] + m[1] * vy[1];
-    energy = 0.5 * (m[0] * (vx[0] * vx[0] + vy[0] * vy[0]) + m[1] * (vx[1] * vx[1] + vy[1] * vy[1]));
+    energy =
+        0.5 * (m[0] * (vx[0] * vx[0] + vy[0] * vy[0]) + m[1] * (vx[1] * vx[1] + vy[1] * vy[1]));
     if (mu > 0)
-      energy += 0.5 * (w[0] * w[0] / sim.grains.inv_inertia[0] + w[1] * w[1] / sim.grains.inv_inertia[1]);
-    const PairSeparation s = separation(sim.box, sim.grains.x[0], sim.grains.y[0], sim.grains.x[1], sim.grains.y[1]);
+      energy +=
+          0.5 * (w[0] * w[0] / sim.grains.inv_inertia[0] + w[1] * w[1] / sim.grains.inv_inertia[1]);
+    const PairSeparation s =
+        separation(sim.box, sim.grains.x[0], sim.grains.y[0], sim.grains.x[1], sim.grains.y[1]);
     const double r = std::hypot(s.dx, s.dy);
     vn = ((vx[1] - vx[0]) * s.dx + (vy[1] - vy[0]) * s.dy) / r;
   };
@@ -73,7 +77,8 @@ Collision collide(double d0, double d1, double speed, double angle, double mu, d
   double energy_max = c.energy_before;
   for (int k = 0; k < 200000; ++k) {
     sim.advance();
-    const PairSeparation s = separation(sim.box, sim.grains.x[0], sim.grains.y[0], sim.grains.x[1], sim.grains.y[1]);
+    const PairSeparation s =
+        separation(sim.box, sim.grains.x[0], sim.grains.y[0], sim.grains.x[1], sim.grains.y[1]);
     const bool overlapping = std::hypot(s.dx, s.dy) < reach;
     if (overlapping) {
       touched = true;
@@ -89,7 +94,8 @@ Collision collide(double d0, double d1, double speed, double angle, double mu, d
       break;
     }
   }
-  c.predicted_duration = contact_durations(effective_mass(d0, d1), 1000.0, p.law.damping_ratio).overlap;
+  c.predicted_duration =
+      contact_durations(effective_mass(d0, d1), 1000.0, p.law.damping_ratio).overlap;
   return c;
 }
 
@@ -137,8 +143,8 @@ TEST(TwoDiskCollision, ObliqueFrictionalImpactNeverGainsEnergy) {
 }
 
 TEST(TwoDiskCollision, ContactModelClippedRestitutionMatchesNotes) {
-  // docs/physics.md, "Contact law": with clipping, the unclipped zeta of e = 0.5, 0.1, 0.9 restitutes 0.55,
-  // 0.25, 0.902.
+  // docs/physics.md, "Contact law": with clipping, the unclipped zeta of e = 0.5, 0.1, 0.9
+  // restitutes 0.55, 0.25, 0.902.
   auto unclipped_zeta = [](double e) {
     const double l = std::log(e);
     return -l / std::sqrt(std::numbers::pi * std::numbers::pi + l * l);
@@ -148,7 +154,8 @@ TEST(TwoDiskCollision, ContactModelClippedRestitutionMatchesNotes) {
   EXPECT_NEAR(clipped_restitution(unclipped_zeta(0.9)), 0.902, 0.001);
   // Continuous through critical damping.
   EXPECT_NEAR(clipped_restitution(1.0 - 1e-7), clipped_restitution(1.0 + 1e-7), 1e-4);
-  // The shortest duration (docs/physics.md): 0.0510 t_i for a 0.8/0.8 pair at k_n = 1000 (unclipped zeta).
+  // The shortest duration (docs/physics.md): 0.0510 t_i for a 0.8/0.8 pair at k_n = 1000 (unclipped
+  // zeta).
   EXPECT_NEAR(contact_durations(effective_mass(0.8, 0.8), 1000, unclipped_zeta(0.5)).half_period,
               0.0510, 0.0005);
 }

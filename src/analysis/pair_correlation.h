@@ -37,9 +37,9 @@ enum class PairWeight { Probability, Count };
 enum class PairDistance { Centres, Contact };
 
 struct PairCorrelationOptions {
-  double r_max = 0.0;                     ///< largest distance binned, in d (half the smaller side)
-  double bin_width = 0.1;                 ///< in d
-  bool self_pairs = true;                 ///< count the r = 0 self bin
+  double r_max = 0.0;      ///< largest distance binned, in d (half the smaller side)
+  double bin_width = 0.1;  ///< in d
+  bool self_pairs = true;  ///< count the r = 0 self bin
   PairWeight weight = PairWeight::Probability;
   PairDistance distance = PairDistance::Centres;
   std::int64_t expected_snapshots = 100;  ///< sets the snapshot blocks of the standard error

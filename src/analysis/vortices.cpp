@@ -105,7 +105,8 @@ std::size_t VortexDetector::detect(std::span<const double> x, std::span<const do
     }
   }
   edge_count_ = edges;
-  mean_normal_velocity_ = threshold_edges > 0 ? velocity_sum / static_cast<double>(threshold_edges) : 0.0;
+  mean_normal_velocity_ =
+      threshold_edges > 0 ? velocity_sum / static_cast<double>(threshold_edges) : 0.0;
 
   jammed_.resize(triangles);
   const double threshold = mean_normal_velocity_;

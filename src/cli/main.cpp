@@ -1,8 +1,7 @@
 // shearcell: the command line of INTERFACE.md.
-//   shearcell run CONFIG.toml [--out DIR] [--set SECTION.KEY=VALUE]... [--threads N] [--resume] [--quiet]
-//   shearcell analyze DIR [--set analysis.KEY=VALUE]... [--summary FILE.json]
-//   shearcell info FILE.h5
-//   shearcell check CONFIG.toml [--set SECTION.KEY=VALUE]...
+//   shearcell run CONFIG.toml [--out DIR] [--set SECTION.KEY=VALUE]... [--threads N] [--resume]
+//   [--quiet] shearcell analyze DIR [--set analysis.KEY=VALUE]... [--summary FILE.json] shearcell
+//   info FILE.h5 shearcell check CONFIG.toml [--set SECTION.KEY=VALUE]...
 // Exit status: 0 success, 2 bad input (one message on stderr), 1 failure while running.
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -36,7 +35,8 @@ int run_main(int argc, char** argv) {
   run->add_option("config", config_path, "scene config (TOML)")->required();
   run->add_option("--out", out_dir, "output directory (default: out/<config name>)");
   run->add_option("--set", overrides, "override a config key: SECTION.KEY=VALUE (repeatable)");
-  run->add_option("--threads", threads, "threads (overrides run.threads; 0: every core, at most one per 1,500 grains)")
+  run->add_option("--threads", threads,
+                  "threads (overrides run.threads; 0: every core, at most one per 1,500 grains)")
       ->check(CLI::Range(0, 1024));
   run->add_flag("--resume", resume, "continue the run checkpointed in the output directory");
   run->add_flag("--quiet", quiet, "no progress on stderr");
@@ -51,15 +51,18 @@ int run_main(int argc, char** argv) {
   analyze->add_option("--set", analyze_overrides, "override an analysis key: analysis.KEY=VALUE");
   analyze->add_flag("--quiet", quiet, "no progress on stderr");
   std::string analyze_summary;
-  analyze->add_option("--summary", analyze_summary,
-                      "write the results to this JSON file only (run.h5 and summary.json untouched)");
+  analyze->add_option(
+      "--summary", analyze_summary,
+      "write the results to this JSON file only (run.h5 and summary.json untouched)");
 
   std::string check_path;
   std::vector<std::string> check_overrides;
   CLI::App* check = app.add_subcommand(
-      "check", "validate a scene and print what a run of it costs (grains, steps) as one JSON line");
+      "check",
+      "validate a scene and print what a run of it costs (grains, steps) as one JSON line");
   check->add_option("config", check_path, "scene config (TOML)")->required();
-  check->add_option("--set", check_overrides, "override a config key: SECTION.KEY=VALUE (repeatable)");
+  check->add_option("--set", check_overrides,
+                    "override a config key: SECTION.KEY=VALUE (repeatable)");
   std::string info_path;
   CLI::App* info = app.add_subcommand("info", "what a run or checkpoint file holds");
   info->add_option("file", info_path, "run.h5 or checkpoint.h5")->required();
@@ -95,7 +98,8 @@ int run_main(int argc, char** argv) {
     return shearcell::analyze_run(analyze_dir, analyze_overrides, quiet, analyze_summary);
   }
   if (*check) {
-    const shearcell::Scene scene = shearcell::resolve_scene(shearcell::load_config(check_path, check_overrides));
+    const shearcell::Scene scene =
+        shearcell::resolve_scene(shearcell::load_config(check_path, check_overrides));
     const auto& run_config = scene.config.run;
     const double dt = scene.simulation.dt;
     // Steps per unit strain: the cost model of a sweep multiplies them by grains and strains.
@@ -116,9 +120,12 @@ int run_main(int argc, char** argv) {
       const auto data = shearcell::io::read_checkpoint(info_path);
       std::printf("%s: shearcell checkpoint (format %lld), verified checksum\n", info_path.c_str(),
                   static_cast<long long>(shearcell::io::kCheckpointFormatVersion));
-      for (const auto& [name, v] : data.reals) std::printf("  real    %-40s %zu\n", name.c_str(), v.size());
-      for (const auto& [name, v] : data.integers) std::printf("  integer %-40s %zu\n", name.c_str(), v.size());
-      for (const auto& [name, v] : data.texts) std::printf("  text    %-40s %zu bytes\n", name.c_str(), v.size());
+      for (const auto& [name, v] : data.reals)
+        std::printf("  real    %-40s %zu\n", name.c_str(), v.size());
+      for (const auto& [name, v] : data.integers)
+        std::printf("  integer %-40s %zu\n", name.c_str(), v.size());
+      for (const auto& [name, v] : data.texts)
+        std::printf("  text    %-40s %zu bytes\n", name.c_str(), v.size());
       return 0;
     }
     const shearcell::io::H5mdReader reader(info_path);

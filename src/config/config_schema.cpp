@@ -1,11 +1,11 @@
 #include "src/config/config_schema.h"
 
-#include "src/core/quoted_string.h"
-#include "src/core/shortest_text.h"
-
 #include <cmath>
 #include <cstdio>
 #include <utility>
+
+#include "src/core/quoted_string.h"
+#include "src/core/shortest_text.h"
 
 namespace shearcell::config_schema {
 namespace {
@@ -97,7 +97,8 @@ std::vector<KeySpec> make_keys() {
       optional_real(SHEARCELL_KEY(flow, shear_rate), between(0, 1e9), "gamma_dot",
                     "constant volume only: the shear rate gamma_dot (user time unit)"),
       real(SHEARCELL_KEY(flow, servo_gain), between(1e-6, 1), "k_p t_i",
-           "pressure servo gain k_p t_i in dH/dt / H = k_p (sigma_yy - P) / P, at stiffness 1000 (scaled by 1000 / stiffness)"),
+           "pressure servo gain k_p t_i in dH/dt / H = k_p (sigma_yy - P) / P, at stiffness 1000 "
+           "(scaled by 1000 / stiffness)"),
       real(SHEARCELL_KEY(flow, servo_filter), between(0.1, 1000), "tau/t_c",
            "filter time of the servo's sigma_yy, in shortest contact durations"),
 
@@ -244,6 +245,8 @@ std::string format_real(double value, bool as_toml_float) {
   return text;
 }
 
-std::string quote_string(std::string_view text) { return quoted_string(text); }
+std::string quote_string(std::string_view text) {
+  return quoted_string(text);
+}
 
 }  // namespace shearcell::config_schema

@@ -12,14 +12,15 @@ struct GrainsConfig {
   double diameter = 1.0;        ///< mean diameter d (user length unit)
   double polydispersity = 0.2;  ///< diameters uniform in d (1 +/- p)
   double density = 1.0;         ///< 2D density rho (mass per area)
-  std::optional<std::int64_t> count;  ///< number of grains; absent: from the cell size at ~0.8 packing
+  std::optional<std::int64_t>
+      count;  ///< number of grains; absent: from the cell size at ~0.8 packing
 };
 
 struct ContactConfig {
-  double stiffness = 1000.0;           ///< k_n / P
-  double restitution = 0.5;            ///< normal restitution e, same for every pair of sizes
-  double friction = 0.5;               ///< Coulomb coefficient; 0 drops tangential springs and rotation
-  double tangential_stiffness = 0.5;   ///< k_t / k_n
+  double stiffness = 1000.0;  ///< k_n / P
+  double restitution = 0.5;   ///< normal restitution e, same for every pair of sizes
+  double friction = 0.5;      ///< Coulomb coefficient; 0 drops tangential springs and rotation
+  double tangential_stiffness = 0.5;  ///< k_t / k_n
 };
 
 struct CellConfig {
@@ -28,15 +29,15 @@ struct CellConfig {
 };
 
 struct FlowConfig {
-  double inertial_number = 0.1;   ///< I; gamma_dot = I / t_i (pressure-controlled scenes)
-  double pressure = 1.0;          ///< imposed normal stress P (user stress unit)
-  bool pressure_control = true;   ///< false: constant volume
+  double inertial_number = 0.1;            ///< I; gamma_dot = I / t_i (pressure-controlled scenes)
+  double pressure = 1.0;                   ///< imposed normal stress P (user stress unit)
+  bool pressure_control = true;            ///< false: constant volume
   std::optional<double> packing_fraction;  ///< constant-volume scenes: target packing
   std::optional<double> shear_rate;        ///< constant-volume scenes: gamma_dot (user time unit)
   /// k_p t_i in dH/dt / H = k_p (sigma_yy - P) / P at stiffness 1000; the engine scales it by
   /// 1000 / stiffness so the servo relaxes in the same time (about 0.2 t_i) at any stiffness.
   double servo_gain = 1e-2;
-  double servo_filter = 5.0;      ///< sigma_yy filter time, in shortest contact durations
+  double servo_filter = 5.0;  ///< sigma_yy filter time, in shortest contact durations
 };
 
 struct RunConfig {
@@ -44,10 +45,11 @@ struct RunConfig {
   std::optional<double> steady_strain;
   double steady_strain_max = 20.0;  ///< cap on the "auto" detection
   double measure_strain = 25.0;
-  double timestep = 0.02;           ///< dt as a fraction of the shortest contact duration
+  double timestep = 0.02;  ///< dt as a fraction of the shortest contact duration
   std::int64_t seed = 1;
-  std::int64_t threads = 0;         ///< 0: every core, at most one per 1,500 grains
-  std::string precision = "double"; ///< "double" or "mixed" (double positions, float force arithmetic)
+  std::int64_t threads = 0;  ///< 0: every core, at most one per 1,500 grains
+  std::string precision =
+      "double";  ///< "double" or "mixed" (double positions, float force arithmetic)
 };
 
 struct NeighborConfig {
@@ -58,16 +60,16 @@ struct NeighborConfig {
 struct OutputConfig {
   std::optional<double> frame_interval;  ///< strain between saved frames; absent or 0: none
   double checkpoint_minutes = 10.0;
-  double observable_interval = 10.0;     ///< contact durations between observable rows
+  double observable_interval = 10.0;  ///< contact durations between observable rows
 };
 
 struct AnalysisConfig {
   bool msd = true;
   bool vortices = true;
   std::int64_t snapshots = 100;
-  double fit_from = 2.0;       ///< fit MSD = 2 D t for t gamma_dot above this
-  double bin_width = 0.1;      ///< g(r) bin width, in d
-  bool self_pairs = true;      ///< g(r) counts a grain with itself (r = 0) when it is in a vortex
+  double fit_from = 2.0;   ///< fit MSD = 2 D t for t gamma_dot above this
+  double bin_width = 0.1;  ///< g(r) bin width, in d
+  bool self_pairs = true;  ///< g(r) counts a grain with itself (r = 0) when it is in a vortex
   // Readings of the paper's vortex size that it leaves open (docs/reproduction.md compares them).
   std::string jamming_threshold = "all_edges";  ///< "all_edges" or "touching"
   std::string pair_weight = "probability";      ///< "probability" or "count"

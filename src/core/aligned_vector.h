@@ -42,23 +42,23 @@ struct AlignedAllocator {
     if (on_huge_pages(n)) {
       const std::size_t offset = next_offset();
       const std::size_t bytes = (offset + n * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage;
-      char* base = static_cast<char*>(::operator new(bytes, std::align_val_t{kHugePage}));
+      char* base = static_cast<char*>(::operator new (bytes, std::align_val_t{kHugePage}));
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
       madvise(base, bytes, MADV_HUGEPAGE);  // advice only: failure changes nothing
 #endif
       return reinterpret_cast<T*>(base + offset);
     }
-    return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{Alignment}));
+    return static_cast<T*>(::operator new (n * sizeof(T), std::align_val_t{Alignment}));
   }
   void deallocate(T* p, std::size_t n) noexcept {
     if (on_huge_pages(n)) {
       // The offset is below one page, so the page start is the allocation.
       const auto at = reinterpret_cast<std::uintptr_t>(p);
-      ::operator delete(reinterpret_cast<void*>(at & ~(kHugePage - 1)),
-                        std::align_val_t{kHugePage});
+      ::operator delete (reinterpret_cast<void*>(at & ~(kHugePage - 1)),
+                         std::align_val_t{kHugePage});
       return;
     }
-    ::operator delete(p, std::align_val_t{Alignment});
+    ::operator delete (p, std::align_val_t{Alignment});
   }
   template <class U>
   bool operator==(const AlignedAllocator<U, Alignment>&) const noexcept {

@@ -13,17 +13,17 @@
 namespace shearcell {
 
 struct Grains {
-  AlignedVector<double> x, y;         ///< position in the cell [0, L) x [0, H), in d
-  AlignedVector<double> vx, vy;       ///< lab-frame velocity, half a step behind x (leapfrog)
-  AlignedVector<double> omega;        ///< angular velocity (frictional scenes only; else empty)
+  AlignedVector<double> x, y;    ///< position in the cell [0, L) x [0, H), in d
+  AlignedVector<double> vx, vy;  ///< lab-frame velocity, half a step behind x (leapfrog)
+  AlignedVector<double> omega;   ///< angular velocity (frictional scenes only; else empty)
   /// v(n + 1) estimated as v(n + 1/2) + dt/2 a(n): what the dashpot and the tangential spring see,
   /// so the velocity-dependent forces carry no half-step lag (their error is O(dt^2)). While the
   /// engine steps, the current values live in the grain view: see
   /// Simulation::sync_velocity_estimates.
   AlignedVector<double> vx_est, vy_est, omega_est;
-  AlignedVector<double> radius;       ///< in d
+  AlignedVector<double> radius;  ///< in d
   AlignedVector<double> mass, inv_mass;
-  AlignedVector<double> inv_inertia;  ///< frictional scenes only
+  AlignedVector<double> inv_inertia;       ///< frictional scenes only
   AlignedVector<double> skin_ux, skin_uy;  ///< non-affine displacement since the last list build
   AlignedVector<double> displacement_y;    ///< own accumulated y motion since the start of shear
   AlignedVector<std::int64_t> id;
@@ -43,14 +43,13 @@ struct Grains {
 
   /// Every per-grain real array, in a fixed order (permutation and checkpointing walk this list).
   std::vector<AlignedVector<double>*> real_arrays() {
-    return {&x,          &y,        &vx,          &vy,      &omega,   &vx_est,
-            &vy_est,     &omega_est, &radius,     &mass,    &inv_mass, &inv_inertia,
-            &skin_ux,    &skin_uy,  &displacement_y};
+    return {&x,      &y,    &vx,       &vy,          &omega,   &vx_est,  &vy_est,        &omega_est,
+            &radius, &mass, &inv_mass, &inv_inertia, &skin_ux, &skin_uy, &displacement_y};
   }
   static std::vector<const char*> real_array_names() {
-    return {"x",      "y",       "vx",          "vy",      "omega",       "vx_est",
-            "vy_est", "omega_est", "radius",    "mass",    "inv_mass",    "inv_inertia",
-            "skin_ux", "skin_uy",  "displacement_y"};
+    return {"x",        "y",           "vx",        "vy",      "omega",
+            "vx_est",   "vy_est",      "omega_est", "radius",  "mass",
+            "inv_mass", "inv_inertia", "skin_ux",   "skin_uy", "displacement_y"};
   }
 };
 

@@ -30,7 +30,8 @@ class AnalysisOperation {
     std::int64_t has_analysis = analysis_ != nullptr;
     a.integer("driver/has_analysis", has_analysis);
     if constexpr (A::kLoading) {
-      if (has_analysis && !analysis_) analysis_ = std::make_unique<OnlineAnalysis>(run.scene, run.sim);
+      if (has_analysis && !analysis_)
+        analysis_ = std::make_unique<OnlineAnalysis>(run.scene, run.sim);
     }
     if (analysis_) analysis_->visit(a);
   }

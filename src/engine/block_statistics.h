@@ -48,8 +48,10 @@ class BlockAccumulator {
     for (std::size_t b = 0; b < nb; ++b) {
       bool ok = true;
       for (std::size_t k = 0; k < parts.size(); ++k) {
-        if (!parts[k]->has(b)) ok = false;
-        else means[k] = parts[k]->block_mean(b);
+        if (!parts[k]->has(b))
+          ok = false;
+        else
+          means[k] = parts[k]->block_mean(b);
       }
       if (ok) values.push_back(combine(means));
     }

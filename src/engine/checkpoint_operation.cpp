@@ -12,16 +12,26 @@
 namespace shearcell {
 namespace {
 
-std::string value_text(double v) { return config_schema::format_real(v, false); }
-std::string value_text(std::int64_t v) { return std::to_string(v); }
-std::string value_text(bool v) { return v ? "true" : "false"; }
-std::string value_text(const std::string& v) { return config_schema::quote_string(v); }
+std::string value_text(double v) {
+  return config_schema::format_real(v, false);
+}
+std::string value_text(std::int64_t v) {
+  return std::to_string(v);
+}
+std::string value_text(bool v) {
+  return v ? "true" : "false";
+}
+std::string value_text(const std::string& v) {
+  return config_schema::quote_string(v);
+}
 template <class T>
 std::string value_text(const std::optional<T>& v) {
   return v ? value_text(*v) : std::string("absent");
 }
 
-bool same(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+bool same(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
 template <class T>
 bool same(const T& a, const T& b) {
   return a == b;
@@ -41,7 +51,8 @@ SceneConfig parse(const std::string& text, const char* what) {
 
 }  // namespace
 
-std::optional<std::string> first_config_difference(const std::string& checkpointed, const std::string& given) {
+std::optional<std::string> first_config_difference(const std::string& checkpointed,
+                                                   const std::string& given) {
   SceneConfig a = parse(checkpointed, "the checkpointed config");
   SceneConfig b = parse(given, "the config");
   for (const config_schema::KeySpec& key : config_schema::keys()) {
@@ -52,8 +63,8 @@ std::optional<std::string> first_config_difference(const std::string& checkpoint
           const auto& va = access(a);
           const auto& vb = access(b);
           if (!same(va, vb))
-            difference = std::string(key.name) + " (checkpoint has " + value_text(va) + ", the config gives " +
-                         value_text(vb) + ")";
+            difference = std::string(key.name) + " (checkpoint has " + value_text(va) +
+                         ", the config gives " + value_text(vb) + ")";
         },
         key.field);
     if (difference) return difference;
@@ -71,7 +82,8 @@ void CheckpointOperation::write(const std::function<void(SavingArchive&)>& visit
 void CheckpointOperation::load(const std::function<void(LoadingArchive&)>& visit_all) {
   const io::CheckpointData data = io::read_checkpoint(path_);
   const auto it = data.texts.find("config");
-  if (it == data.texts.end()) throw InputError(path_.string() + ": not a shearcell run checkpoint (no config)");
+  if (it == data.texts.end())
+    throw InputError(path_.string() + ": not a shearcell run checkpoint (no config)");
   // The checkpointed run must be the same scene; only the thread count may change.
   if (const auto difference = first_config_difference(it->second, config_text_))
     throw InputError("--resume: the config differs from the checkpointed run's in " + *difference);

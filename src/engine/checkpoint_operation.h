@@ -17,12 +17,15 @@ namespace shearcell {
 /// The first key (in the schema's order) whose value differs between two config texts, both
 /// parsed with the config loader, run.threads aside; nullopt when they are the same scene. The
 /// text names the key and both values. Throws InputError when either text does not parse.
-std::optional<std::string> first_config_difference(const std::string& checkpointed, const std::string& given);
+std::optional<std::string> first_config_difference(const std::string& checkpointed,
+                                                   const std::string& given);
 
 class CheckpointOperation {
  public:
-  CheckpointOperation(std::filesystem::path path, std::string config_text, double checkpoint_minutes)
-      : path_(std::move(path)), config_text_(std::move(config_text)),
+  CheckpointOperation(std::filesystem::path path, std::string config_text,
+                      double checkpoint_minutes)
+      : path_(std::move(path)),
+        config_text_(std::move(config_text)),
         trigger_(Trigger::every_minutes(checkpoint_minutes)) {}
 
   /// True when a checkpoint is due (the wall clock since the last one).

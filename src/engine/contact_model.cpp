@@ -8,8 +8,8 @@ namespace shearcell {
 namespace {
 
 struct ClippedContact {
-  double phase;        // w_d t* at which the force vanishes
-  double restitution;  // -x'(t*) / v0
+  double phase;               // w_d t* at which the force vanishes
+  double restitution;         // -x'(t*) / v0
   double overlap_over_v0_wd;  // x(t*) w_d / v0
 };
 
@@ -35,7 +35,9 @@ ClippedContact clipped_contact(double zeta) {
 
 }  // namespace
 
-double clipped_restitution(double damping_ratio) { return clipped_contact(damping_ratio).restitution; }
+double clipped_restitution(double damping_ratio) {
+  return clipped_contact(damping_ratio).restitution;
+}
 
 double damping_ratio_for_restitution(double restitution) {
   if (restitution >= 1.0) return 0.0;

@@ -4,9 +4,9 @@
 namespace shearcell {
 
 /// Restitution of the linear spring-dashpot whose force is clipped at zero (no attraction), for
-/// damping ratio zeta >= 0 (overdamped beyond 1). Analytic: the force k x + eta x' vanishes at w_d t* = pi - phi,
-/// phi = atan2(2 zeta s, 1 - 2 zeta^2), s = sqrt(1 - zeta^2), before the overlap closes; the
-/// grains then separate at the velocity they have at t*.
+/// damping ratio zeta >= 0 (overdamped beyond 1). Analytic: the force k x + eta x' vanishes at w_d
+/// t* = pi - phi, phi = atan2(2 zeta s, 1 - 2 zeta^2), s = sqrt(1 - zeta^2), before the overlap
+/// closes; the grains then separate at the velocity they have at t*.
 double clipped_restitution(double damping_ratio);
 
 /// The damping ratio whose clipped law restitutes e (bisection on clipped_restitution, monotone).

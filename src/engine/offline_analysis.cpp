@@ -14,12 +14,13 @@
 
 namespace shearcell {
 
-int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>& overrides, bool quiet,
-                const std::filesystem::path& summary_path) {
+int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>& overrides,
+                bool quiet, const std::filesystem::path& summary_path) {
   namespace fs = std::filesystem;
   if (!fs::is_directory(dir)) throw InputError("analyze " + dir.string() + ": not a directory");
   if (!fs::exists(dir / "config.toml") || !fs::exists(dir / "run.h5"))
-    throw InputError("analyze " + dir.string() + ": not a run directory (it needs config.toml and run.h5)");
+    throw InputError("analyze " + dir.string() +
+                     ": not a run directory (it needs config.toml and run.h5)");
   const Scene scene = resolve_scene(load_config(dir / "config.toml", overrides));
   const SceneConfig& c = scene.config;
   const UserUnits& u = scene.units;
@@ -30,13 +31,14 @@ int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>
     const io::H5mdReader reader(dir / "run.h5");
     frames = reader.frame_count();
     if (frames == 0)
-      throw InputError("analyze " + dir.string() + ": run.h5 holds no frames (output.frame_interval was absent or 0)");
+      throw InputError("analyze " + dir.string() +
+                       ": run.h5 holds no frames (output.frame_interval was absent or 0)");
     if (!c.output.frame_interval || *c.output.frame_interval <= 0)
       throw InputError("analyze " + dir.string() + ": config.toml has no output.frame_interval");
     const double interval = *c.output.frame_interval;
     auto box_of = [&](const io::H5mdFrame& f) {
-      return LeesEdwardsBox{f.edges[0][0] / u.length, f.edges[1][1] / u.length, f.edges[1][0] / u.length,
-                            scene.shear_rate};
+      return LeesEdwardsBox{f.edges[0][0] / u.length, f.edges[1][1] / u.length,
+                            f.edges[1][0] / u.length, scene.shear_rate};
     };
     const auto scaled = [](std::vector<double> v, double factor) {
       for (double& x : v) x /= factor;
@@ -44,7 +46,8 @@ int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>
     };
     if (c.analysis.vortices) {
       // The run chose its snapshots among these frames with the same rule and seed.
-      const auto chosen = choose_snapshots(frames, c.analysis.snapshots, static_cast<std::uint64_t>(c.run.seed));
+      const auto chosen =
+          choose_snapshots(frames, c.analysis.snapshots, static_cast<std::uint64_t>(c.run.seed));
       for (std::size_t k = 0; k < chosen.size(); ++k) {
         const io::H5mdFrame f = reader.read_frame(chosen[k]);
         const LeesEdwardsBox box = box_of(f);
@@ -55,13 +58,15 @@ int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>
         }
         vortices->add(scaled(f.x, u.length), scaled(f.y, u.length), scaled(f.vx, u.velocity()),
                       scaled(f.vy, u.velocity()), box, f.step, chosen[k]);
-        if (!quiet) std::fprintf(stderr, "[analyze] vortices: snapshot %zu / %zu\r", k + 1, chosen.size());
+        if (!quiet)
+          std::fprintf(stderr, "[analyze] vortices: snapshot %zu / %zu\r", k + 1, chosen.size());
       }
       if (!quiet) std::fprintf(stderr, "\n");
     }
     if (c.analysis.msd) {
       if (!reader.has_observable("frame_displacement_y"))
-        throw InputError("analyze " + dir.string() + ": run.h5 lacks observables/frame_displacement_y");
+        throw InputError("analyze " + dir.string() +
+                         ": run.h5 lacks observables/frame_displacement_y");
       const io::H5mdObservable dy = reader.read_observable("frame_displacement_y");
       const std::size_t n = static_cast<std::size_t>(reader.grain_count());
       const std::size_t samples = dy.value.size() / n;
@@ -87,8 +92,9 @@ int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>
     summary.write_atomically(summary_path);
     return 0;
   }
-  io::SummaryJson summary =
-      fs::exists(dir / "summary.json") ? io::SummaryJson::read(dir / "summary.json") : io::SummaryJson{};
+  io::SummaryJson summary = fs::exists(dir / "summary.json")
+                                ? io::SummaryJson::read(dir / "summary.json")
+                                : io::SummaryJson{};
   io::H5mdWriter writer = io::H5mdWriter::open_for_append(dir / "run.h5", scene.grain_count);
   report_analysis(msd, vortices.get(), scene.shear_rate, u, summary, &writer);
   summary.set("analysis_source", std::string("frames (shearcell analyze)"));

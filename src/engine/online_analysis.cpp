@@ -16,7 +16,8 @@ PairCorrelationOptions pair_options(const SceneConfig& c, const LeesEdwardsBox& 
   o.bin_width = c.analysis.bin_width;
   o.self_pairs = c.analysis.self_pairs;
   o.weight = c.analysis.pair_weight == "count" ? PairWeight::Count : PairWeight::Probability;
-  o.distance = c.analysis.pair_distance == "contact" ? PairDistance::Contact : PairDistance::Centres;
+  o.distance =
+      c.analysis.pair_distance == "contact" ? PairDistance::Contact : PairDistance::Centres;
   o.expected_snapshots = c.analysis.snapshots;
   return o;
 }
@@ -37,9 +38,9 @@ VortexAnalysis::VortexAnalysis(const SceneConfig& config, const LeesEdwardsBox& 
     touching_radius_ = std::vector<double>(radius_by_id.begin(), radius_by_id.end());
 }
 
-void VortexAnalysis::add(std::span<const double> x, std::span<const double> y, std::span<const double> vx,
-                         std::span<const double> vy, const LeesEdwardsBox& box, std::int64_t step,
-                         std::int64_t frame) {
+void VortexAnalysis::add(std::span<const double> x, std::span<const double> y,
+                         std::span<const double> vx, std::span<const double> vy,
+                         const LeesEdwardsBox& box, std::int64_t step, std::int64_t frame) {
   const PeriodicTriangulation& t = delaunay_.triangulate(x, y, box);
   detector_.detect(x, y, vx, vy, box, t, touching_radius_);
   statistics.add(detector_);
@@ -50,7 +51,8 @@ void VortexAnalysis::add(std::span<const double> x, std::span<const double> y, s
   label_frames.push_back(frame);
 }
 
-OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim) : scene_(scene), sim_(sim) {
+OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim)
+    : scene_(scene), sim_(sim) {
   const SceneConfig& c = scene.config;
   const std::size_t n = sim.grains.size();
   if (c.analysis.msd) {
@@ -62,7 +64,8 @@ OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim) : scen
     msd_.emplace(n, o);
   }
   start_box_ = sim.box;
-  if (c.analysis.vortices) vortices_ = std::make_unique<VortexAnalysis>(c, start_box_, radius_by_id(sim));
+  if (c.analysis.vortices)
+    vortices_ = std::make_unique<VortexAnalysis>(c, start_box_, radius_by_id(sim));
 }
 
 void OnlineAnalysis::start(const Simulation& sim) {
@@ -75,7 +78,8 @@ void OnlineAnalysis::start(const Simulation& sim) {
     const auto frames = frame_strains(c.run.measure_strain, *c.output.frame_interval);
     snapshot_strains_.clear();
     snapshot_frames_.clear();
-    for (std::int64_t k : choose_snapshots(static_cast<std::int64_t>(frames.size()), c.analysis.snapshots, seed)) {
+    for (std::int64_t k :
+         choose_snapshots(static_cast<std::int64_t>(frames.size()), c.analysis.snapshots, seed)) {
       snapshot_strains_.push_back(frames[k]);
       snapshot_frames_.push_back(k);
     }
@@ -123,8 +127,9 @@ void OnlineAnalysis::report(io::SummaryJson& summary, io::H5mdWriter& writer) co
   report_analysis(msd, vortices_.get(), scene_.shear_rate, scene_.units, summary, &writer);
 }
 
-void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* vortices, double shear_rate,
-                     const UserUnits& units, io::SummaryJson& summary, io::H5mdWriter* writer) {
+void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* vortices,
+                     double shear_rate, const UserUnits& units, io::SummaryJson& summary,
+                     io::H5mdWriter* writer) {
   double d = NAN, d_err = NAN;
   if (msd) {
     d = msd->diffusivity;
@@ -143,14 +148,17 @@ void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* 
       lag[k] = msd->lag_time[k] * units.time;
       value[k] = msd->msd[k] * units.length * units.length;
     }
-    if (writer) writer->write_analysis_array("msd/lag_time", lag, {lag.size()},
-                                {{"unit", std::string("user time (t_i = d sqrt(rho/P) inside)")}});
-    if (writer) writer->write_analysis_array(
-        "msd/value", value, {value.size()},
-        {{"definition", std::string("<(dy - <dy>)^2> over grains and time origins, own y motion, "
-                                    "centre-of-mass displacement removed")},
-         {"diffusivity_t_i_over_d2", d},
-         {"fit", std::string("least squares msd = 2 D t + c over t gamma_dot > fit_from")}});
+    if (writer)
+      writer->write_analysis_array(
+          "msd/lag_time", lag, {lag.size()},
+          {{"unit", std::string("user time (t_i = d sqrt(rho/P) inside)")}});
+    if (writer)
+      writer->write_analysis_array(
+          "msd/value", value, {value.size()},
+          {{"definition", std::string("<(dy - <dy>)^2> over grains and time origins, own y motion, "
+                                      "centre-of-mass displacement removed")},
+           {"diffusivity_t_i_over_d2", d},
+           {"fit", std::string("least squares msd = 2 D t + c over t gamma_dot > fit_from")}});
   }
   if (vortices) {
     const PairCorrelationResult g = vortices->pair_correlation.result();
@@ -158,14 +166,16 @@ void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* 
     summary.set("vortex_size", l);
     summary.set("vortex_size_err", l_err);
     summary.set("vortex_self_pairs", vortices->pair_correlation.options().self_pairs);
-    summary.set("vortex_jamming_threshold", std::string(vortices->touching() ? "touching" : "all_edges"));
-    summary.set("vortex_pair_weight", std::string(vortices->pair_correlation.options().weight == PairWeight::Count
-                                                      ? "count"
-                                                      : "probability"));
-    summary.set("vortex_pair_distance", std::string(vortices->pair_correlation.options().distance ==
-                                                            PairDistance::Contact
-                                                        ? "contact"
-                                                        : "centres"));
+    summary.set("vortex_jamming_threshold",
+                std::string(vortices->touching() ? "touching" : "all_edges"));
+    summary.set("vortex_pair_weight",
+                std::string(vortices->pair_correlation.options().weight == PairWeight::Count
+                                ? "count"
+                                : "probability"));
+    summary.set("vortex_pair_distance",
+                std::string(vortices->pair_correlation.options().distance == PairDistance::Contact
+                                ? "contact"
+                                : "centres"));
     summary.set("vortex_snapshots", vortices->statistics.snapshots());
     summary.set("vortex_count", vortices->statistics.mean_vortex_count());
     summary.set("vortex_fraction_of_grains", vortices->statistics.mean_fraction_in_vortices());
@@ -179,33 +189,44 @@ void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* 
     std::vector<double> r(g.bin_centre), all(g.all_pairs.begin(), g.all_pairs.end()),
         same(g.same_pairs.begin(), g.same_pairs.end());
     for (double& v : r) v *= units.length;
-    io::AnalysisAttributes a{{"self_pairs", std::string(vortices->pair_correlation.options().self_pairs ? "counted" : "left out")},
-                             {"self_g", g.self_g},
-                             {"vortex_size_over_d", l},
-                             {"definition", std::string("g(r): probability that two grains at distance r are in "
-                                                        "the same vortex; l = sum (r + d) g / sum g")}};
+    io::AnalysisAttributes a{
+        {"self_pairs",
+         std::string(vortices->pair_correlation.options().self_pairs ? "counted" : "left out")},
+        {"self_g", g.self_g},
+        {"vortex_size_over_d", l},
+        {"definition", std::string("g(r): probability that two grains at distance r are in "
+                                   "the same vortex; l = sum (r + d) g / sum g")}};
     if (writer) writer->write_analysis_array("pair_correlation/r", r, {r.size()}, a);
     if (writer) writer->write_analysis_array("pair_correlation/g", g.g, {g.g.size()}, a);
     if (writer) writer->write_analysis_array("pair_correlation/all_pairs", all, {all.size()});
-    if (writer) writer->write_analysis_array("pair_correlation/same_vortex_pairs", same, {same.size()});
+    if (writer)
+      writer->write_analysis_array("pair_correlation/same_vortex_pairs", same, {same.size()});
     const auto h = vortices->statistics.size_histogram();
     std::vector<double> hist(std::max<std::size_t>(h.size(), 1), 0.0);  // one entry at least
     std::copy(h.begin(), h.end(), hist.begin());
-    if (writer) writer->write_analysis_array("vortices/size_histogram", hist, {hist.size()},
-                                {{"definition", std::string("entry s: vortices of s grains, summed over snapshots")}});
+    if (writer)
+      writer->write_analysis_array(
+          "vortices/size_histogram", hist, {hist.size()},
+          {{"definition", std::string("entry s: vortices of s grains, summed over snapshots")}});
     const std::size_t snapshots = vortices->label_steps.size();
     if (snapshots > 0) {
       const std::size_t grains = vortices->labels.size() / snapshots;
-      if (writer) writer->write_analysis_integers(
-          "vortices/labels", vortices->labels, {snapshots, grains},
-          {{"definition", std::string("per snapshot (row) and grain in id order: the label of the largest vortex "
-                                      "holding the grain (0 the largest, by size then grain list), -1 outside "
-                                      "any vortex")}});
-      if (writer) writer->write_analysis_integers("vortices/label_steps", vortices->label_steps, {snapshots},
-                                     {{"definition", std::string("step of each snapshot")}});
-      if (writer) writer->write_analysis_integers(
-          "vortices/label_frames", vortices->label_frames, {snapshots},
-          {{"definition", std::string("index of each snapshot among /particles/grains frames, -1 if none")}});
+      if (writer)
+        writer->write_analysis_integers(
+            "vortices/labels", vortices->labels, {snapshots, grains},
+            {{"definition",
+              std::string(
+                  "per snapshot (row) and grain in id order: the label of the largest vortex "
+                  "holding the grain (0 the largest, by size then grain list), -1 outside "
+                  "any vortex")}});
+      if (writer)
+        writer->write_analysis_integers("vortices/label_steps", vortices->label_steps, {snapshots},
+                                        {{"definition", std::string("step of each snapshot")}});
+      if (writer)
+        writer->write_analysis_integers(
+            "vortices/label_frames", vortices->label_frames, {snapshots},
+            {{"definition",
+              std::string("index of each snapshot among /particles/grains frames, -1 if none")}});
     }
   }
 }

@@ -27,7 +27,8 @@ class VortexAnalysis {
   /// `step` and `frame` (the snapshot's index among the saved frames, -1 when it is none) name
   /// the snapshot in the labels written to run.h5.
   void add(std::span<const double> x, std::span<const double> y, std::span<const double> vx,
-           std::span<const double> vy, const LeesEdwardsBox& box, std::int64_t step, std::int64_t frame);
+           std::span<const double> vy, const LeesEdwardsBox& box, std::int64_t step,
+           std::int64_t frame);
   bool touching() const { return !touching_radius_.empty(); }
   VortexStatistics statistics;
   PairCorrelationAccumulator pair_correlation;
@@ -46,8 +47,9 @@ std::vector<double> radius_by_id(const Simulation& sim);
 
 /// Writes the MSD and vortex results (summary keys, and /analysis arrays when `writer` is given),
 /// for either path.
-void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* vortices, double shear_rate,
-                     const UserUnits& units, io::SummaryJson& summary, io::H5mdWriter* writer);
+void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* vortices,
+                     double shear_rate, const UserUnits& units, io::SummaryJson& summary,
+                     io::H5mdWriter* writer);
 
 class OnlineAnalysis {
  public:
@@ -68,7 +70,8 @@ class OnlineAnalysis {
     a.real("analysis/start_length", start_box_.length);
     a.real("analysis/start_height", start_box_.height);
     if constexpr (A::kLoading) {
-      if (vortices_) vortices_ = std::make_unique<VortexAnalysis>(scene_.config, start_box_, radius_by_id(sim_));
+      if (vortices_)
+        vortices_ = std::make_unique<VortexAnalysis>(scene_.config, start_box_, radius_by_id(sim_));
       const auto* data = a.data();
       if (msd_) msd_->load(data->reals, data->integers, "analysis/msd/");
       if (vortices_) {
@@ -102,7 +105,7 @@ class OnlineAnalysis {
   double start_strain_ = 0;
   LeesEdwardsBox start_box_;
   std::int64_t next_snapshot_ = 0;
-  std::vector<double> snapshot_strains_;  ///< relative to the start of the window
+  std::vector<double> snapshot_strains_;       ///< relative to the start of the window
   std::vector<std::int64_t> snapshot_frames_;  ///< each snapshot's frame index, -1 without frames
   std::vector<double> x_, y_, vx_, vy_, dy_;
   AlignedVector<double> fvx_, fvy_, fw_;

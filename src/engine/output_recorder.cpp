@@ -14,7 +14,8 @@ OutputRecorder::OutputRecorder(const RunContext& run)
       units_(run.scene.units),
       row_trigger_(Trigger::after_steps(run.scene.observable_steps)) {
   const SceneConfig& c = run.scene.config;
-  // The frame strains are snapshot_schedule.h's, so snapshots chosen among frames coincide with them.
+  // The frame strains are snapshot_schedule.h's, so snapshots chosen among frames coincide with
+  // them.
   if (c.output.frame_interval && *c.output.frame_interval > 0)
     frame_offsets_ = frame_strains(c.run.measure_strain, *c.output.frame_interval);
 }
@@ -25,7 +26,8 @@ void OutputRecorder::check_directory(const RunOptions& options) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir))
-    throw InputError("--out " + dir.string() + ": cannot create the output directory (" + ec.message() + ")");
+    throw InputError("--out " + dir.string() + ": cannot create the output directory (" +
+                     ec.message() + ")");
   const fs::path probe = dir / ".shearcell-write-test";
   {
     std::ofstream f(probe);
@@ -73,8 +75,8 @@ void OutputRecorder::write_row(const Sample& last, Phase phase) {
   row("phase", {static_cast<double>(phase)});
   row("cell_height", {row_.height / n * u.length});
   row("offset", {last.offset * u.length});
-  row("stress", {row_.stress_xx / n * u.stress, row_.stress_xy / n * u.stress, row_.stress_yx / n * u.stress,
-                 row_.stress_yy / n * u.stress});
+  row("stress", {row_.stress_xx / n * u.stress, row_.stress_xy / n * u.stress,
+                 row_.stress_yx / n * u.stress, row_.stress_yy / n * u.stress});
   row("packing_fraction", {row_.packing / n});
   row("coordination", {row_.coordination / n});
   // Per grain, in the user's energy unit P d^2 (per unit thickness).
@@ -85,11 +87,13 @@ void OutputRecorder::write_row(const Sample& last, Phase phase) {
 Trigger OutputRecorder::frame_trigger(double measure_start_strain) const {
   if (frames_written_ >= static_cast<std::int64_t>(frame_offsets_.size()))
     return Trigger::at_strain(std::numeric_limits<double>::infinity());
-  return Trigger::at_strain(measure_start_strain + frame_offsets_[static_cast<std::size_t>(frames_written_)]);
+  return Trigger::at_strain(measure_start_strain +
+                            frame_offsets_[static_cast<std::size_t>(frames_written_)]);
 }
 
 void OutputRecorder::after_step(const RunContext& run, double measure_start_strain) {
-  if (frame_trigger(measure_start_strain).due({run.sim.step, run.sim.strain, 0})) write_frame(run.sim);
+  if (frame_trigger(measure_start_strain).due({run.sim.step, run.sim.strain, 0}))
+    write_frame(run.sim);
 }
 
 void OutputRecorder::write_frame(const Simulation& sim) {
@@ -106,9 +110,15 @@ void OutputRecorder::write_frame(const Simulation& sim) {
   gather_in_id_order(g, vy, fvy, velocity);
   gather_in_id_order(g, w, fw, [&](double v) { return v / u.time; });
   gather_in_id_order(g, g.displacement_y, dy, length);
-  PendingOutput::Frame f{sim.step, sim.time * u.time,
-                         {{sim.box.length * u.length, 0.0}, {sim.box.offset * u.length, sim.box.height * u.length}},
-                         std::move(x), std::move(y), std::move(fvx), std::move(fvy), std::move(fw)};
+  PendingOutput::Frame f{
+      sim.step,
+      sim.time * u.time,
+      {{sim.box.length * u.length, 0.0}, {sim.box.offset * u.length, sim.box.height * u.length}},
+      std::move(x),
+      std::move(y),
+      std::move(fvx),
+      std::move(fvy),
+      std::move(fw)};
   pending_.frames.push_back(std::move(f));
   pending_.rows.push_back({"frame_displacement_y", sim.step, sim.time * u.time, std::move(dy)});
   ++frames_written_;
@@ -121,7 +131,8 @@ std::unique_ptr<io::H5mdWriter> OutputRecorder::open_run_file() const {
 void OutputRecorder::flush() {
   if (pending_.empty()) return;
   auto writer = open_run_file();
-  for (const auto& f : pending_.frames) writer->append_frame(f.step, f.time, f.edges, f.x, f.y, f.vx, f.vy, f.omega);
+  for (const auto& f : pending_.frames)
+    writer->append_frame(f.step, f.time, f.edges, f.x, f.y, f.vx, f.vy, f.omega);
   for (const auto& r : pending_.rows) writer->append_observable(r.name, r.step, r.time, r.value);
   written_rows_ = writer->row_counts();
   writer->close();

@@ -86,7 +86,7 @@ class OutputRecorder {
   std::int64_t frames_written_ = 0;
   SampleSums row_;
   PendingOutput pending_;
-  std::map<std::string, std::int64_t> written_rows_;     ///< run.h5's row counts after the last flush
+  std::map<std::string, std::int64_t> written_rows_;  ///< run.h5's row counts after the last flush
   std::map<std::string, std::int64_t> checkpoint_rows_;  ///< the loaded checkpoint's row counts
 };
 

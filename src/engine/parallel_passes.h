@@ -113,9 +113,7 @@ GrainSums run_grain_pass_units(const GrainPassControl& c, const GrainPassInput& 
                                PassScratch& scratch) {
   const std::size_t units = (grain_count + kGrainUnit - 1) / kGrainUnit;
   const int threads = omp_get_max_threads();
-  scratch.shares.reset(threads, [&](int k) {
-    return split_point(units, k, threads);
-  });
+  scratch.shares.reset(threads, [&](int k) { return split_point(units, k, threads); });
   scratch.unit_sums.assign(units, GrainSums{});
   GrainSums* per_unit = scratch.unit_sums.data();
   run_shares(scratch.shares, threads, [&](int, std::size_t first, std::size_t last) {

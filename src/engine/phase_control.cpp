@@ -9,8 +9,10 @@
 namespace shearcell {
 
 bool held_for(bool holds, double time, double hold, double& since) {
-  if (!holds) since = -1;
-  else if (since < 0) since = time;
+  if (!holds)
+    since = -1;
+  else if (since < 0)
+    since = time;
   return since >= 0 && time - since > hold;
 }
 
@@ -19,17 +21,21 @@ void PhaseControl::start_prepare(RunContext& run) {
   const SceneConfig& c = scene.config;
   Simulation& sim = run.sim;
   run.rng.seed(static_cast<std::uint64_t>(c.run.seed));
-  const std::vector<double> diameters = draw_diameters(scene.grain_count, c.grains.polydispersity, run.rng);
+  const std::vector<double> diameters =
+      draw_diameters(scene.grain_count, c.grains.polydispersity, run.rng);
   make_grains(sim.grains, diameters, scene.simulation.friction);
   // Random placement at a low packing in a cell of the target's shape, then compression.
   double area = 0;
   for (double d : diameters) area += std::numbers::pi * d * d / 4.0;
-  const double scale = std::sqrt(area / thresholds_.initial_packing / (scene.length * scene.height));
+  const double scale =
+      std::sqrt(area / thresholds_.initial_packing / (scene.length * scene.height));
   sim.box = {scene.length * scale, scene.height * scale, 0.0, 0.0};
   place_randomly(sim.grains, sim.box.length, sim.box.height, run.rng);
   sim.set_parameters(scene.simulation);
-  sim.control = c.flow.pressure_control ? CellControl::IsotropicPressure : CellControl::IsotropicCompression;
-  sim.velocity_decay_time = thresholds_.prepare_velocity_decay;  // the grains settle instead of rattling
+  sim.control =
+      c.flow.pressure_control ? CellControl::IsotropicPressure : CellControl::IsotropicCompression;
+  sim.velocity_decay_time =
+      thresholds_.prepare_velocity_decay;  // the grains settle instead of rattling
   sim.prime();
   phase_ = Phase::Prepare;
 }
@@ -52,9 +58,11 @@ bool PhaseControl::prepared(const RunContext& run) {
   if (run.scene.config.flow.pressure_control) {
     // Settled: the pressure has stayed within 2 % of P for 5 t_i (or the cap was reached).
     const bool near = std::fabs(sim.filtered_pressure - 1.0) < t.pressure_tolerance;
-    return held_for(near, sim.time, t.pressure_hold, settled_since_) || sim.time > t.prepare_time_cap;
+    return held_for(near, sim.time, t.pressure_hold, settled_since_) ||
+           sim.time > t.prepare_time_cap;
   }
-  const bool reached = sim.packing_fraction() >= *run.scene.config.flow.packing_fraction * (1 - t.packing_tolerance);
+  const bool reached =
+      sim.packing_fraction() >= *run.scene.config.flow.packing_fraction * (1 - t.packing_tolerance);
   return held_for(reached, sim.time, t.packing_hold, settled_since_);
 }
 
@@ -99,7 +107,8 @@ void PhaseControl::start_measure(const RunContext& run) {
 }
 
 void PhaseControl::end_measure_if_done(const RunContext& run) {
-  if (phase_ == Phase::Measure && measure_end(run).due({run.sim.step, run.sim.strain, 0})) phase_ = Phase::Done;
+  if (phase_ == Phase::Measure && measure_end(run).due({run.sim.step, run.sim.strain, 0}))
+    phase_ = Phase::Done;
 }
 
 }  // namespace shearcell

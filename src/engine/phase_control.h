@@ -17,9 +17,9 @@ struct PhaseThresholds {
   double prepare_velocity_decay = 1.0;  ///< viscous damping time while preparing
   double pressure_tolerance = 0.02;     ///< pressure control: settled within this of P ...
   double pressure_hold = 5.0;           ///< ... for this long
-  double prepare_time_cap = 2000.0;     ///< pressure control: the preparation ends here at the latest
-  double packing_tolerance = 1e-12;     ///< constant volume: the target packing reached to this ...
-  double packing_hold = 2.0;            ///< ... for this long
+  double prepare_time_cap = 2000.0;  ///< pressure control: the preparation ends here at the latest
+  double packing_tolerance = 1e-12;  ///< constant volume: the target packing reached to this ...
+  double packing_hold = 2.0;         ///< ... for this long
 };
 
 /// The settle rule: true once `holds` has been true without a break for longer than `hold`;

@@ -11,8 +11,8 @@ namespace {
 std::string format_eta(double seconds) {
   char b[64];
   if (!std::isfinite(seconds) || seconds < 0) return std::string("-");
-  std::snprintf(b, sizeof b, "%dh%02dm%02ds", static_cast<int>(seconds / 3600), static_cast<int>(seconds / 60) % 60,
-                static_cast<int>(seconds) % 60);
+  std::snprintf(b, sizeof b, "%dh%02dm%02ds", static_cast<int>(seconds / 3600),
+                static_cast<int>(seconds / 60) % 60, static_cast<int>(seconds) % 60);
   return std::string(b);
 }
 
@@ -25,12 +25,13 @@ void ProgressMeter::account(const Moment& now, Phase before) {
   if (before == Phase::Measure) measure_wall_seconds_ += dt;
 }
 
-void ProgressMeter::print(const RunContext& run, const PhaseControl& phases, const Moment& now, bool force) {
+void ProgressMeter::print(const RunContext& run, const PhaseControl& phases, const Moment& now,
+                          bool force) {
   if (!force && !trigger_.due(now)) return;
   const Simulation& sim = run.sim;
   const double since = now.wall_seconds - trigger_.wall_mark();
-  const double rate = static_cast<double>(now.step - trigger_.step_mark()) * static_cast<double>(sim.grains.size()) /
-                      std::max(since, 1e-9);
+  const double rate = static_cast<double>(now.step - trigger_.step_mark()) *
+                      static_cast<double>(sim.grains.size()) / std::max(since, 1e-9);
   trigger_.mark(now);
   if (run.options.quiet) return;
   const SceneConfig& c = run.scene.config;
@@ -49,10 +50,12 @@ void ProgressMeter::print(const RunContext& run, const PhaseControl& phases, con
     target = std::to_string(c.run.measure_strain);
     eta = format_eta((c.run.measure_strain - strain_shown) / strain_per_second);
   }
-  std::fprintf(stderr, "[%s] t = %.4g t_i  strain %.3f / %s  sigma_yy/P %.3f  phi %.4f  %.3g particle-steps/s  ETA %s\n",
+  std::fprintf(stderr,
+               "[%s] t = %.4g t_i  strain %.3f / %s  sigma_yy/P %.3f  phi %.4f  %.3g "
+               "particle-steps/s  ETA %s\n",
                phase_name(phase), sim.time, strain_shown, target.c_str(),
-               phase == Phase::Prepare ? sim.filtered_pressure : sim.filtered_stress_yy, sim.packing_fraction(), rate,
-               eta.c_str());
+               phase == Phase::Prepare ? sim.filtered_pressure : sim.filtered_stress_yy,
+               sim.packing_fraction(), rate, eta.c_str());
 }
 
 }  // namespace shearcell

@@ -8,10 +8,14 @@ namespace shearcell {
 
 const char* phase_name(Phase p) {
   switch (p) {
-    case Phase::Prepare: return "prepare";
-    case Phase::Steady: return "steady";
-    case Phase::Measure: return "measure";
-    case Phase::Done: return "done";
+    case Phase::Prepare:
+      return "prepare";
+    case Phase::Steady:
+      return "steady";
+    case Phase::Measure:
+      return "measure";
+    case Phase::Done:
+      return "done";
   }
   return "?";
 }
@@ -33,12 +37,13 @@ void RunContext::prepare_load() {
 
 void RunContext::check_loaded(const std::string& file) {
   if (sim.grains.size() != static_cast<std::size_t>(scene.grain_count))
-    throw InputError(file + ": the checkpoint holds " + std::to_string(sim.grains.size()) + " grains, the config " +
-                     std::to_string(scene.grain_count));
+    throw InputError(file + ": the checkpoint holds " + std::to_string(sim.grains.size()) +
+                     " grains, the config " + std::to_string(scene.grain_count));
   sim.set_parameters(scene.simulation);  // again: the grain area comes from the loaded radii
   sim.list.index_pairs(sim.grains);
   if (!sim.list.force_sums_fit(sim.grains.size()))
-    throw InputError(file + ": corrupted checkpoint (its force sums do not match its neighbour list)");
+    throw InputError(file +
+                     ": corrupted checkpoint (its force sums do not match its neighbour list)");
 }
 
 }  // namespace shearcell

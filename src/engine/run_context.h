@@ -56,12 +56,14 @@ struct RunContext {
   Simulation sim;
   std::mt19937_64 rng;
 
-  /// The engine's state and the generator's: every field a continuation needs beside the operations'.
+  /// The engine's state and the generator's: every field a continuation needs beside the
+  /// operations'.
   template <class A>
   void visit(A& a);
   /// Before a checkpoint is loaded: the arrays, not an earlier grain view, are the state.
   void prepare_load();
-  /// After: refuses (InputError naming `file`) a state that does not fit the scene; indexes the pairs.
+  /// After: refuses (InputError naming `file`) a state that does not fit the scene; indexes the
+  /// pairs.
   void check_loaded(const std::string& file);
 };
 
@@ -70,7 +72,8 @@ void RunContext::visit(A& a) {
   Grains& g = sim.grains;
   auto arrays = g.real_arrays();
   const auto names = Grains::real_array_names();
-  for (std::size_t k = 0; k < arrays.size(); ++k) a.reals(std::string("grains/") + names[k], *arrays[k]);
+  for (std::size_t k = 0; k < arrays.size(); ++k)
+    a.reals(std::string("grains/") + names[k], *arrays[k]);
   a.integers("grains/id", g.id);
   NeighborList& l = sim.list;
   a.integers("list/pair_i", l.pair_i);

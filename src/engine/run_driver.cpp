@@ -33,7 +33,9 @@ namespace shearcell {
 namespace {
 
 std::atomic<int> g_stop_signal{0};
-extern "C" void handle_stop_signal(int sig) { g_stop_signal.store(sig); }
+extern "C" void handle_stop_signal(int sig) {
+  g_stop_signal.store(sig);
+}
 
 class RunDriver {
  public:
@@ -48,7 +50,8 @@ class RunDriver {
 
  private:
   Moment moment() const {
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     return {run_.sim.step, run_.sim.strain, wall};
   }
   void start();
@@ -70,7 +73,8 @@ class RunDriver {
   std::chrono::steady_clock::time_point start_;
 };
 
-/// Every checkpoint field, each operation naming its own (the engine's first: the analyses read it).
+/// Every checkpoint field, each operation naming its own (the engine's first: the analyses read
+/// it).
 template <class A>
 void RunDriver::visit(A& a) {
   run_.visit(a);
@@ -111,8 +115,10 @@ void RunDriver::after_step(Phase before) {
   const PhaseControl::Event event = phases_.after_step(run_);
   if (phases_.phase() == Phase::Measure) {
     if (event == PhaseControl::Event::MeasureStarted) analyses_.start(run_);
-    recorder_.after_step(run_, phases_.measure_start_strain());  // the window's first frame at strain 0
-    if (AnalysisOperation::trigger().due({run_.sim.step, run_.sim.strain, 0})) analyses_.after_step(run_);
+    recorder_.after_step(run_,
+                         phases_.measure_start_strain());  // the window's first frame at strain 0
+    if (AnalysisOperation::trigger().due({run_.sim.step, run_.sim.strain, 0}))
+      analyses_.after_step(run_);
     if (before == Phase::Measure) phases_.end_measure_if_done(run_);
   }
   progress_.count_step(before);
@@ -177,7 +183,8 @@ void install_stop_handlers() {
 }
 
 int automatic_thread_count(std::int64_t grains, int cores) {
-  return static_cast<int>(std::clamp<std::int64_t>(grains / kGrainsPerAutomaticThread, 1, std::max(cores, 1)));
+  return static_cast<int>(
+      std::clamp<std::int64_t>(grains / kGrainsPerAutomaticThread, 1, std::max(cores, 1)));
 }
 
 int run_scene(const SceneConfig& config, const RunOptions& options) {

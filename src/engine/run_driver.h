@@ -12,7 +12,7 @@ namespace shearcell {
 
 struct RunOptions {
   std::filesystem::path out_dir;
-  int threads = 0;      ///< overrides run.threads when > 0
+  int threads = 0;  ///< overrides run.threads when > 0
   bool resume = false;
   bool quiet = false;
   /// Stop after this many steps in this process, as if interrupted (tests of resume); < 0: never.

@@ -46,7 +46,8 @@ Scene resolve_scene(const SceneConfig& config) {
     } else {
       s.height = config.cell.height;
       s.length = config.cell.aspect * config.cell.height;
-      s.grain_count = std::max<std::int64_t>(2, std::llround(phi * s.length * s.height / mean_area));
+      s.grain_count =
+          std::max<std::int64_t>(2, std::llround(phi * s.length * s.height / mean_area));
     }
     s.shear_rate = *config.flow.shear_rate * s.units.time;
     // The run ends after shearing run.steady_strain and run.measure_strain: without shear, never.
@@ -74,21 +75,22 @@ Scene resolve_scene(const SceneConfig& config) {
   sp.precision = config.run.precision == "mixed" ? Precision::Mixed : Precision::Double;
   const double d_min = 1.0 - p;
   const double m_min = std::numbers::pi * d_min * d_min / 4.0;
-  s.shortest_contact = contact_durations(0.5 * m_min, c.stiffness, sp.law.damping_ratio).half_period;
+  s.shortest_contact =
+      contact_durations(0.5 * m_min, c.stiffness, sp.law.damping_ratio).half_period;
   sp.dt = config.run.timestep * s.shortest_contact;
   sp.skin = config.neighbor.skin;
   sp.sort_interval = config.neighbor.sort_interval;
   // Only the MSD and the saved frames read each grain's own y motion: a run with neither (a speed
   // benchmark, a rheology run) does not pay for it.
-  sp.track_displacement_y = config.analysis.msd ||
-                            (config.output.frame_interval && *config.output.frame_interval > 0);
+  sp.track_displacement_y =
+      config.analysis.msd || (config.output.frame_interval && *config.output.frame_interval > 0);
   // Nothing the run driver writes or measures reads a single pair's force.
   sp.store_pair_forces = false;
   // Ten stress samples per contact duration feed the servo filter.
   sp.sample_interval = std::max<std::int64_t>(1, std::llround(0.1 / config.run.timestep));
-  // The packing resists a strain with a stress of order k_n / 2: scaling the gain by 1000 / k_n keeps
-  // the servo's relaxation time, 1 / (k_p k_n / 2), at any stiffness (0.2 t_i at the defaults), well
-  // above the contact duration, so the explicit update stays stable.
+  // The packing resists a strain with a stress of order k_n / 2: scaling the gain by 1000 / k_n
+  // keeps the servo's relaxation time, 1 / (k_p k_n / 2), at any stiffness (0.2 t_i at the
+  // defaults), well above the contact duration, so the explicit update stays stable.
   sp.servo_gain = config.flow.servo_gain * 1000.0 / c.stiffness;
   sp.servo_filter_time = config.flow.servo_filter * s.shortest_contact;
   sp.target_packing = pressure ? 0.8 : *config.flow.packing_fraction;

@@ -20,9 +20,9 @@ struct Scene {
   SceneConfig config;
   UserUnits units;
   std::int64_t grain_count = 0;
-  double length = 0, height = 0;   ///< target cell, in d (pressure control adapts H)
-  double shear_rate = 0;           ///< gamma_dot t_i
-  double shortest_contact = 0;     ///< t_c of the smallest pair, in t_i
+  double length = 0, height = 0;  ///< target cell, in d (pressure control adapts H)
+  double shear_rate = 0;          ///< gamma_dot t_i
+  double shortest_contact = 0;    ///< t_c of the smallest pair, in t_i
   SimulationParameters simulation;
   std::int64_t observable_steps = 0;  ///< steps between observable rows
   std::int64_t msd_steps = 0;         ///< steps between MSD samples (about one contact duration)

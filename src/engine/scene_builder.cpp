@@ -33,7 +33,8 @@ void make_grains(Grains& grains, std::span<const double> diameters, bool rotatio
   }
 }
 
-std::vector<double> draw_diameters(std::int64_t count, double polydispersity, std::mt19937_64& rng) {
+std::vector<double> draw_diameters(std::int64_t count, double polydispersity,
+                                   std::mt19937_64& rng) {
   std::vector<double> d(count);
   // Our own map from 64 random bits to [0, 1): std::uniform_real_distribution is not specified
   // bit for bit across standard libraries, and the seed must mean the same scene everywhere.

@@ -2,8 +2,8 @@
 // When the vortex snapshots are taken within the measured window. With frames saved, the snapshots
 // are a seeded random choice among the frame strains, so `shearcell analyze` on the frames picks
 // the same ones and reproduces the online vortex statistics exactly; without frames, seeded random
-// strains. The generator is seeded from run.seed alone (not the run's own stream), so the choice can
-// be remade offline.
+// strains. The generator is seeded from run.seed alone (not the run's own stream), so the choice
+// can be remade offline.
 #include <algorithm>
 #include <cstdint>
 #include <random>
@@ -25,7 +25,8 @@ inline std::vector<double> frame_strains(double measure_strain, double frame_int
 }
 
 /// Indices of `count` of `candidates` items (all of them when fewer), ascending, seeded.
-inline std::vector<std::int64_t> choose_snapshots(std::int64_t candidates, std::int64_t count, std::uint64_t seed) {
+inline std::vector<std::int64_t> choose_snapshots(std::int64_t candidates, std::int64_t count,
+                                                  std::uint64_t seed) {
   std::vector<std::int64_t> index(static_cast<std::size_t>(candidates));
   for (std::int64_t k = 0; k < candidates; ++k) index[k] = k;
   if (count < candidates) {
@@ -42,7 +43,8 @@ inline std::vector<std::int64_t> choose_snapshots(std::int64_t candidates, std::
 }
 
 /// Seeded random strains in [0, measure_strain), ascending (no frames saved).
-inline std::vector<double> random_snapshot_strains(double measure_strain, std::int64_t count, std::uint64_t seed) {
+inline std::vector<double> random_snapshot_strains(double measure_strain, std::int64_t count,
+                                                   std::uint64_t seed) {
   std::mt19937_64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
   std::vector<double> s(static_cast<std::size_t>(count));
   for (auto& v : s) v = static_cast<double>(rng() >> 11) * 0x1.0p-53 * measure_strain;

@@ -40,7 +40,8 @@ class SavingArchive {
 
 class LoadingArchive {
  public:
-  LoadingArchive(const io::CheckpointData& data, std::string file) : data_(data), file_(std::move(file)) {}
+  LoadingArchive(const io::CheckpointData& data, std::string file)
+      : data_(data), file_(std::move(file)) {}
   static constexpr bool kLoading = true;
   void real(const std::string& name, double& v) { v = one(data_.reals, name); }
   template <class Integer>
@@ -56,7 +57,8 @@ class LoadingArchive {
   void integers(const std::string& name, Vector& v) {
     const auto& stored = find(data_.integers, name);
     v.resize(stored.size());
-    for (std::size_t k = 0; k < stored.size(); ++k) v[k] = static_cast<typename Vector::value_type>(stored[k]);
+    for (std::size_t k = 0; k < stored.size(); ++k)
+      v[k] = static_cast<typename Vector::value_type>(stored[k]);
   }
   void text(const std::string& name, std::string& v) { v = find(data_.texts, name); }
   /// For modules with their own load(reals, integers, prefix).
@@ -67,13 +69,15 @@ class LoadingArchive {
   const typename Map::mapped_type& find(const Map& map, const std::string& name) const {
     const auto it = map.find(name);
     if (it == map.end())
-      throw InputError(file_ + ": not a checkpoint of this shearcell version (it lacks '" + name + "')");
+      throw InputError(file_ + ": not a checkpoint of this shearcell version (it lacks '" + name +
+                       "')");
     return it->second;
   }
   template <class Map>
   typename Map::mapped_type::value_type one(const Map& map, const std::string& name) const {
     const auto& v = find(map, name);
-    if (v.size() != 1) throw InputError(file_ + ": corrupted checkpoint ('" + name + "' is not a scalar)");
+    if (v.size() != 1)
+      throw InputError(file_ + ": corrupted checkpoint ('" + name + "' is not a scalar)");
     return v[0];
   }
   const io::CheckpointData& data_;

@@ -36,7 +36,8 @@ std::size_t mser_truncation(const std::vector<double>& series, std::size_t min_t
   return best;
 }
 
-TrendEstimate fit_trend(const std::vector<double>& series, std::size_t first, double max_lag1_correlation) {
+TrendEstimate fit_trend(const std::vector<double>& series, std::size_t first,
+                        double max_lag1_correlation) {
   TrendEstimate t;
   const std::size_t n = series.size();
   if (first + 3 > n) {
@@ -72,7 +73,8 @@ TrendEstimate fit_trend(const std::vector<double>& series, std::size_t first, do
   return t;
 }
 
-bool SteadyStateDetector::series_is_steady(const std::vector<double>& series, std::size_t* truncation) const {
+bool SteadyStateDetector::series_is_steady(const std::vector<double>& series,
+                                           std::size_t* truncation) const {
   const std::size_t n = series.size();
   const auto min_tail = static_cast<std::size_t>(rule_.min_tail_blocks);
   const std::size_t k = mser_truncation(series, min_tail);

@@ -18,7 +18,8 @@
 // alone is passed by chance, sooner or later, while a slow relaxation is still under way (it is
 // judged again after every block); the second asks that what is left of the drift be below the
 // noise, which a fluctuating steady series meets within a few blocks and a relaxing one does not.
-// Measured on synthetic series (tests/test_steady_state.cpp) and on the shipped scenes (ARCHITECTURE.md).
+// Measured on synthetic series (tests/test_steady_state.cpp) and on the shipped scenes
+// (ARCHITECTURE.md).
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -46,7 +47,8 @@ std::size_t mser_truncation(const std::vector<double>& series, std::size_t min_t
 struct TrendEstimate {
   double slope = 0, slope_error = 0, residual_deviation = 0, drift = 0, lag1_correlation = 0;
 };
-TrendEstimate fit_trend(const std::vector<double>& series, std::size_t first, double max_lag1_correlation);
+TrendEstimate fit_trend(const std::vector<double>& series, std::size_t first,
+                        double max_lag1_correlation);
 
 class SteadyStateDetector {
  public:
@@ -60,12 +62,16 @@ class SteadyStateDetector {
     block_count_ += 1;
   }
   /// Strain at which the current block ends.
-  double next_block_end() const { return static_cast<double>(packing_.size() + 1) * rule_.block_strain; }
+  double next_block_end() const {
+    return static_cast<double>(packing_.size() + 1) * rule_.block_strain;
+  }
   /// Closes the current block (call once the strain reaches next_block_end()) and judges the
   /// series; returns true once the flow is steady.
   bool close_block();
   /// Where MSER put the end of the transient at the last decision (strain from the shear start).
-  double truncation_strain() const { return static_cast<double>(truncation_block_) * rule_.block_strain; }
+  double truncation_strain() const {
+    return static_cast<double>(truncation_block_) * rule_.block_strain;
+  }
   std::size_t blocks() const { return packing_.size(); }
   const std::vector<double>& packing_series() const { return packing_; }
   const std::vector<double>& friction_series() const { return friction_; }

@@ -15,9 +15,11 @@ SummaryWriter::SummaryWriter(const RunContext& run) {
 void SummaryWriter::on_sample(const Sample& s, const RunContext& run, const PhaseControl& phases) {
   if (phases.phase() != Phase::Measure) return;
   measure_sums_.add(s);
-  const double progress = (s.strain - phases.measure_start_strain()) / run.scene.config.run.measure_strain;
+  const double progress =
+      (s.strain - phases.measure_start_strain()) / run.scene.config.run.measure_strain;
   const auto blocks = block_stress_yy_.blocks();
-  const std::size_t b = static_cast<std::size_t>(std::clamp(progress, 0.0, 1.0) * static_cast<double>(blocks));
+  const std::size_t b =
+      static_cast<std::size_t>(std::clamp(progress, 0.0, 1.0) * static_cast<double>(blocks));
   block_stress_xy_.add(b, s.stress_xy);
   block_stress_yy_.add(b, s.stress_yy);
   block_packing_.add(b, s.packing_fraction);
@@ -41,8 +43,9 @@ void SummaryWriter::write_statistics(io::SummaryJson& j, const RunContext& run) 
   j.set("pressure_ratio_err", syy_err);
   // Compression-positive stress: a flow with v_x growing with y carries sigma_xy < 0, so the
   // effective friction is -sigma_xy / sigma_yy.
-  const auto [mu, mu_err] = BlockAccumulator::mean_and_error(
-      {&block_stress_xy_, &block_stress_yy_}, [](const std::vector<double>& m) { return -m[0] / m[1]; });
+  const auto [mu, mu_err] =
+      BlockAccumulator::mean_and_error({&block_stress_xy_, &block_stress_yy_},
+                                       [](const std::vector<double>& m) { return -m[0] / m[1]; });
   j.set("effective_friction", mu);
   j.set("effective_friction_err", mu_err);
   const auto [phi, phi_err] = block_packing_.mean_and_error();
@@ -51,12 +54,14 @@ void SummaryWriter::write_statistics(io::SummaryJson& j, const RunContext& run) 
   const auto [z, z_err] = block_coordination_.mean_and_error();
   j.set("coordination", z);
   j.set("coordination_err", z_err);
-  j.set("cell_height", measure_sums_.count > 0 ? measure_sums_.height / measure_sums_.count : run.sim.box.height);
+  j.set("cell_height",
+        measure_sums_.count > 0 ? measure_sums_.height / measure_sums_.count : run.sim.box.height);
   j.set("cell_length", run.sim.box.length);
 }
 
-void SummaryWriter::write(const RunContext& run, const PhaseControl& phases, const ProgressMeter& progress,
-                          OutputRecorder& recorder, AnalysisOperation& analyses) {
+void SummaryWriter::write(const RunContext& run, const PhaseControl& phases,
+                          const ProgressMeter& progress, OutputRecorder& recorder,
+                          AnalysisOperation& analyses) {
   const SceneConfig& c = run.scene.config;
   const Simulation& sim = run.sim;
   io::SummaryJson j;
@@ -64,7 +69,8 @@ void SummaryWriter::write(const RunContext& run, const PhaseControl& phases, con
   j.set("strain_steady", phases.steady_strain());
   j.set("steady_detected", c.run.steady_strain ? true : phases.steady_detected());
   // Where MSER put the end of the transient (the measurement starts later, at strain_steady).
-  j.set("steady_truncation_strain", c.run.steady_strain ? NAN : phases.detector().truncation_strain());
+  j.set("steady_truncation_strain",
+        c.run.steady_strain ? NAN : phases.detector().truncation_strain());
   const double wall = progress.wall_seconds(), measure_wall = progress.measure_wall_seconds();
   j.set("transient_wall_fraction", wall > 0 ? 1.0 - measure_wall / wall : NAN);
   j.set("strain_measured", sim.strain - phases.measure_start_strain());

@@ -29,7 +29,8 @@ class SummaryWriter {
   template <class A>
   void visit(A& a) {
     measure_sums_.visit(a, "driver/measure/");
-    const char* names[] = {"stress_xy", "stress_yy", "packing", "coordination", "fluctuation_sq", "kinetic"};
+    const char* names[] = {"stress_xy",    "stress_yy",      "packing",
+                           "coordination", "fluctuation_sq", "kinetic"};
     auto blocks = measure_blocks();
     for (std::size_t k = 0; k < blocks.size(); ++k) {
       std::vector<double> sums = blocks[k]->sums();
@@ -42,14 +43,14 @@ class SummaryWriter {
 
  private:
   std::vector<BlockAccumulator*> measure_blocks() {
-    return {&block_stress_xy_, &block_stress_yy_, &block_packing_, &block_coordination_, &block_fluctuation_sq_,
-            &block_kinetic_};
+    return {&block_stress_xy_,    &block_stress_yy_,      &block_packing_,
+            &block_coordination_, &block_fluctuation_sq_, &block_kinetic_};
   }
   void write_statistics(io::SummaryJson& j, const RunContext& run) const;
 
   SampleSums measure_sums_;
-  BlockAccumulator block_stress_xy_, block_stress_yy_, block_packing_, block_coordination_, block_fluctuation_sq_,
-      block_kinetic_;
+  BlockAccumulator block_stress_xy_, block_stress_yy_, block_packing_, block_coordination_,
+      block_fluctuation_sq_, block_kinetic_;
 };
 
 }  // namespace shearcell

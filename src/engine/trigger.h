@@ -8,7 +8,8 @@
 
 namespace shearcell {
 
-/// Where a run stands: its step, its strain, and the wall time (seconds since the process began it).
+/// Where a run stands: its step, its strain, and the wall time (seconds since the process began
+/// it).
 struct Moment {
   std::int64_t step = 0;
   double strain = 0;
@@ -33,11 +34,16 @@ class Trigger {
   /// True when the trigger is due at `now`; does not move the mark.
   bool due(const Moment& now) const {
     switch (kind_) {
-      case Kind::Never: return false;
-      case Kind::Periodic: return now.step % steps_ == 0;
-      case Kind::AfterSteps: return now.step - step_mark_ >= steps_;
-      case Kind::AtStrain: return now.strain >= value_;
-      case Kind::EverySeconds: return now.wall_seconds - wall_mark_ >= value_;
+      case Kind::Never:
+        return false;
+      case Kind::Periodic:
+        return now.step % steps_ == 0;
+      case Kind::AfterSteps:
+        return now.step - step_mark_ >= steps_;
+      case Kind::AtStrain:
+        return now.strain >= value_;
+      case Kind::EverySeconds:
+        return now.wall_seconds - wall_mark_ >= value_;
     }
     return false;
   }
@@ -64,7 +70,8 @@ class Trigger {
   }
 
  private:
-  Trigger(Kind kind, std::int64_t steps, double value) : kind_(kind), steps_(steps), value_(value) {}
+  Trigger(Kind kind, std::int64_t steps, double value)
+      : kind_(kind), steps_(steps), value_(value) {}
   Kind kind_;
   std::int64_t steps_;
   double value_;

@@ -81,7 +81,8 @@ class H5mdWriter {
                             std::vector<hsize_t> shape, const AnalysisAttributes& attributes = {});
   /// The same for integer data (vortex labels, snapshot steps).
   void write_analysis_integers(std::string_view path, std::span<const std::int64_t> data,
-                               std::vector<hsize_t> shape, const AnalysisAttributes& attributes = {});
+                               std::vector<hsize_t> shape,
+                               const AnalysisAttributes& attributes = {});
 
   /// Rows of every time series, keyed by path below the root ("particles/grains/position",
   /// "observables/stress", ...): what a checkpoint records to resume this file exactly.

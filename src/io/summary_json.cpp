@@ -4,18 +4,19 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
-#include <nlohmann/json.hpp>
-
 #include "src/core/errors.h"
-#include "src/io/atomic_file.h"
 #include "src/core/quoted_string.h"
 #include "src/core/shortest_text.h"
+#include "src/io/atomic_file.h"
 
 namespace shearcell::io {
 
-std::string json_quoted(std::string_view text) { return quoted_string(text); }
+std::string json_quoted(std::string_view text) {
+  return quoted_string(text);
+}
 
 std::string json_number(double value) {
   if (!std::isfinite(value)) return "null";

@@ -1,10 +1,10 @@
 #pragma once
 // summary.json: one flat JSON object of a run's headline numbers (INTERFACE.md), keys in the order
-// they were first set so that the file reads like a report. nlohmann::ordered_json writes and parses
-// the text; this class keeps the order, the value types and the flat-object check. Doubles are
-// printed in round-trip form (parsing the text gives back the same double; Grisu2, so now and then
-// one digit longer than the shortest) and whole ones keep a ".0", which tells them from integers;
-// NaN and infinities, which JSON cannot express, are written as null.
+// they were first set so that the file reads like a report. nlohmann::ordered_json writes and
+// parses the text; this class keeps the order, the value types and the flat-object check. Doubles
+// are printed in round-trip form (parsing the text gives back the same double; Grisu2, so now and
+// then one digit longer than the shortest) and whole ones keep a ".0", which tells them from
+// integers; NaN and infinities, which JSON cannot express, are written as null.
 #include <concepts>
 #include <cstdint>
 #include <filesystem>

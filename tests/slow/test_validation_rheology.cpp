@@ -16,17 +16,21 @@ namespace {
 std::map<std::string, double> run_case(const std::string& name, const std::string& sets) {
   const auto dir = testing::fresh_directory("validation-" + name);
   const testing::RemoveOnExit cleanup(dir);
-  const auto r = testing::shearcell("run '" + std::string(SHEARCELL_SOURCE_DIR) + "/configs/paper_frictional.toml' --out '" +
-                                        (dir / "out").string() + "' --quiet --set output.frame_interval=0 " + sets,
-                                    dir);
+  const auto r = testing::shearcell(
+      "run '" + std::string(SHEARCELL_SOURCE_DIR) + "/configs/paper_frictional.toml' --out '" +
+          (dir / "out").string() + "' --quiet --set output.frame_interval=0 " + sets,
+      dir);
   EXPECT_EQ(r.status, 0) << r.err;
   auto s = io::SummaryJson::read_numbers(dir / "out" / "summary.json");
-  std::printf("[validation] %s: mu_eff %.4f +/- %.4f, phi %.4f +/- %.4f, sigma_yy/P %.4f +/- %.4f, Z %.3f, "
-              "I %.4g, D t_i/d^2 %.4g +/- %.2g, D/(d^2 gd) %.4g, l/d %.3f +/- %.3f, %.3g particle-steps/s\n",
-              name.c_str(), s["effective_friction"], s["effective_friction_err"], s["packing_fraction"],
-              s["packing_fraction_err"], s["pressure_ratio"], s["pressure_ratio_err"], s["coordination"],
-              s["inertial_number"], s["diffusivity"], s["diffusivity_err"], s["diffusivity_over_d2_gammadot"],
-              s["vortex_size"], s["vortex_size_err"], s["particle_steps_per_second"]);
+  std::printf(
+      "[validation] %s: mu_eff %.4f +/- %.4f, phi %.4f +/- %.4f, sigma_yy/P %.4f +/- %.4f, Z %.3f, "
+      "I %.4g, D t_i/d^2 %.4g +/- %.2g, D/(d^2 gd) %.4g, l/d %.3f +/- %.3f, %.3g "
+      "particle-steps/s\n",
+      name.c_str(), s["effective_friction"], s["effective_friction_err"], s["packing_fraction"],
+      s["packing_fraction_err"], s["pressure_ratio"], s["pressure_ratio_err"], s["coordination"],
+      s["inertial_number"], s["diffusivity"], s["diffusivity_err"],
+      s["diffusivity_over_d2_gammadot"], s["vortex_size"], s["vortex_size_err"],
+      s["particle_steps_per_second"]);
   return s;
 }
 
@@ -49,7 +53,8 @@ TEST(Validation, FrictionalInertialNumberHundredth) {
 }
 
 TEST(Validation, FrictionlessInertialNumberHundredth) {
-  const auto s = run_case("frictionless-I0.01", "--set flow.inertial_number=0.01 --set contact.friction=0");
+  const auto s =
+      run_case("frictionless-I0.01", "--set flow.inertial_number=0.01 --set contact.friction=0");
   EXPECT_NEAR(s.at("pressure_ratio"), 1.0, 0.01);
   EXPECT_GT(s.at("effective_friction"), 0.06);
   EXPECT_LT(s.at("effective_friction"), 0.16);
