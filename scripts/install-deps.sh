@@ -3,7 +3,7 @@
 # already present are skipped, so a second call costs a dpkg query and nothing else.
 set -euo pipefail
 packages=(
-  build-essential cmake g++ clang libclang-rt-14-dev
+  build-essential cmake g++ clang clang-format libclang-rt-14-dev
   libhdf5-dev hdf5-tools libtomlplusplus-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcgal-dev libgmp-dev libmpfr-dev
   python3-matplotlib python3-h5py python3-numpy nlohmann-json3-dev python3-pytest
