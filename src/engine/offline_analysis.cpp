@@ -84,10 +84,15 @@ int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>
       msd = acc.result();
     }
   }
+  // What this call recomputed from the frames; the rest of summary.json is the run's own.
+  const std::string source =
+      std::string("frames (shearcell analyze): ") + (msd && vortices ? "MSD and vortices"
+                                                     : msd           ? "MSD"
+                                                                     : "vortices");
   if (!summary_path.empty()) {
     io::SummaryJson summary;
     report_analysis(msd, vortices.get(), scene.shear_rate, u, summary, nullptr);
-    summary.set("analysis_source", std::string("frames (shearcell analyze)"));
+    summary.set("analysis_source", source);
     summary.set("analysis_frames", frames);
     summary.write_atomically(summary_path);
     return 0;
@@ -97,7 +102,7 @@ int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>
                                 : io::SummaryJson{};
   io::H5mdWriter writer = io::H5mdWriter::open_for_append(dir / "run.h5", scene.grain_count);
   report_analysis(msd, vortices.get(), scene.shear_rate, u, summary, &writer);
-  summary.set("analysis_source", std::string("frames (shearcell analyze)"));
+  summary.set("analysis_source", source);
   summary.set("analysis_frames", frames);
   writer.flush();
   summary.write_atomically(dir / "summary.json");
