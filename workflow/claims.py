@@ -17,6 +17,7 @@ import statistics
 import sys
 
 INTERMEDIATE = (0.002, 0.05)  # the range of I where l ~ I^-b is fitted
+LOW_I = 0.002  # a cell's lowest I counts for B only at or below this
 
 
 def load(path: str) -> list[dict]:
@@ -96,10 +97,13 @@ def main(argv: list[str]) -> int:
                 r = min(g, key=lambda r: r["flow.inertial_number"])
                 lowest.append((h, r["diffusivity_over_d2_gammadot"], r["flow.inertial_number"]))
         if lowest:
-            slope, err = fit_line([(h, b) for h, b, _ in lowest])
-            text = ", ".join(f"H {h:g}: {fmt(b)} (I = {i:g})" for h, b, i in lowest)
-            out.append(f"| B at the lowest I grows with H | grows | {name} | all | {text}; slope dB/d(H/d) = "
-                       f"{fmt(slope)} +/- {fmt(err, 2)} | {len(lowest)} |")
+            # The slope only over cells run down to the low-I regime (I <= LOW_I).
+            low = [(h, b) for h, b, i in lowest if i <= LOW_I * (1 + 1e-9)]
+            slope, err = fit_line(low)
+            text = ", ".join(f"H {h:g}: {fmt(b)} (I = {i:g}{'' if i <= LOW_I * (1 + 1e-9) else ', not low'})"
+                             for h, b, i in lowest)
+            out.append(f"| B at the lowest I grows with H | grows | {name} | all | {text}; slope dB/d(H/d) over "
+                       f"I <= {LOW_I:g}: {fmt(slope)} +/- {fmt(err, 2)} | {len(low)} |")
     for name, mu in frictions:
         for h in heights:
             g = [r for r in rows_of(mu, h) if isinstance(r.get("vortex_size"), float)]
