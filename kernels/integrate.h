@@ -11,7 +11,8 @@
 // writes.
 //
 // Scheme (velocity Verlet in leapfrog form, ARCHITECTURE.md): the state between steps is x(n),
-// v(n - 1/2) and the pair forces F(n) = F(x(n), v(n - 1/2)).
+// v(n - 1/2), the pair forces F(n) = F(x(n), v~(n)) and v~(n), the velocity estimate the
+// velocity-dependent forces see (last line below).
 //   v(n)       = v(n - 1/2) + dt/2 a(n)            (sampled steps only; not stored)
 //   v(n + 1/2) = v(n - 1/2) + dt a(n)
 //   x(n + 1)   = (x(n) + dt v(n + 1/2)) scaled by the cell deformation, wrapped into the cell

@@ -231,7 +231,7 @@ TEST_F(Hdf5Test, DescribeListsGroupsDatasetsAndAttributes) {
     Dataset dataset = create_extendable_dataset<double>(group, "position", row);
     append_rows<double>(dataset, std::vector<double>{1, 2, 3, 4});
   }
-  const std::string description = describe_file(path);
+  const std::string description = describe(open_file(path, Access::kReadOnly));
   EXPECT_NE(description.find("/particles  group"), std::string::npos) << description;
   EXPECT_NE(description.find("@dimension = 2"), std::string::npos) << description;
   EXPECT_NE(description.find("/particles/position  dataset float64 (2, 2)"), std::string::npos)

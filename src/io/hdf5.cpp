@@ -833,13 +833,4 @@ std::string describe(const File& file) {
   return out.str();
 }
 
-std::string describe_file(const std::filesystem::path& path) {
-  File file = open_file(path, Access::kReadOnly);
-  try {
-    return describe(file);
-  } catch (const RunError& error) {
-    throw InputError("cannot describe '" + path.string() + "': " + error.what());
-  }
-}
-
 }  // namespace shearcell::h5

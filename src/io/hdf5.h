@@ -235,7 +235,4 @@ std::string attribute_as_text(Node node, std::string_view name);
 /// for `shearcell info`. Throws RunError.
 std::string describe(const File& file);
 
-/// Opens a user-supplied file read-only and describes it. Throws InputError.
-std::string describe_file(const std::filesystem::path& path);
-
 }  // namespace shearcell::h5
