@@ -762,7 +762,7 @@ the figure).
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--binary", default=os.path.join(ROOT, "build", "study", "shearcell"))
-    p.add_argument("--work-dir", default="/tmp/shearcell-accuracy")
+    p.add_argument("--work-dir", default=os.path.join(ROOT, "out", "accuracy"))
     p.add_argument("--doc", default=None, help="markdown output (default docs/accuracy.md; --quick: in the work dir)")
     p.add_argument("--quick", action="store_true", help="smoke mode: few strains, two settings per knob")
     p.add_argument("--estimate", action="store_true", help="print the cost model and stop")

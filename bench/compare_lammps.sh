@@ -25,7 +25,7 @@ mpirun="${MPIRUN:-mpirun}"
 threads_list="${THREADS:-1 2}"
 lammps_input="${LAMMPS_INPUT:-$here/lammps_shear.in}"
 config="${CONFIG:-$root/configs/lammps_constant_volume.toml}"
-out="${OUT:-$(mktemp -d /tmp/compare_lammps.XXXXXX)}"
+out="${OUT:-$(mktemp -d -t compare_lammps.XXXXXX)}"
 side=121  # n x n grains, as the config's grains.count = 14641
 
 for tool in "$shearcell" "$lmp" "$mpirun" /usr/bin/python3; do

@@ -1,5 +1,5 @@
 """Fixtures of the workflow tests: a tiny sweep (configs/sweeps/tiny.toml, 4 points of 101 grains, a
-few seconds) run once per session through scripts/sweep.sh, for every workflow test to read."""
+few seconds) run once per pytest run through scripts/sweep.sh, for every workflow test to read."""
 
 from __future__ import annotations
 
