@@ -16,7 +16,7 @@ def shearcell_binary() -> Path:
     return Path(os.environ.get("SHEARCELL") or ROOT / "build" / "release" / "shearcell")
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def tiny_sweep(tmp_path_factory) -> Path:
     """The directory of a finished tiny sweep: results.csv and runs/POINT/{run.h5,summary.json,...}."""
     binary = shearcell_binary()

@@ -120,7 +120,7 @@ def test_killed_workflow_resumes_its_job(tmp_path):
     sweep_file = write_sweep(tmp_path / "b.toml", body)
     out = tmp_path / "killed"
     run_dir = out / "runs" / "I0.02_seed3"
-    proc = run_sweep(sweep_file, out, "--no-figures", start_new_session=True)
+    proc = run_sweep(sweep_file, out, "--no-figures", process_group=0)
     deadline = time.time() + 120
     while not (run_dir / "checkpoint.h5").exists() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
