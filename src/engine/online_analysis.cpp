@@ -127,6 +127,65 @@ void OnlineAnalysis::report(io::SummaryJson& summary, io::H5mdWriter& writer) co
   report_analysis(msd, vortices_.get(), scene_.shear_rate, scene_.units, summary, &writer);
 }
 
+namespace {
+
+void write_msd_arrays(const MsdResult& msd, const UserUnits& units, io::H5mdWriter& writer) {
+  std::vector<double> lag(msd.lag_time.size()), value(msd.msd.size());
+  for (std::size_t k = 0; k < lag.size(); ++k) {
+    lag[k] = msd.lag_time[k] * units.time;
+    value[k] = msd.msd[k] * units.length * units.length;
+  }
+  writer.write_analysis_array("msd/lag_time", lag, {lag.size()},
+                              {{"unit", std::string("user time (t_i = d sqrt(rho/P) inside)")}});
+  writer.write_analysis_array(
+      "msd/value", value, {value.size()},
+      {{"definition", std::string("<(dy - <dy>)^2> over grains and time origins, own y motion, "
+                                  "centre-of-mass displacement removed")},
+       {"diffusivity_t_i_over_d2", msd.diffusivity},
+       {"fit", std::string("least squares msd = 2 D t + c over t gamma_dot > fit_from")}});
+}
+
+void write_vortex_arrays(const VortexAnalysis& vortices, const PairCorrelationResult& g,
+                         const UserUnits& units, io::H5mdWriter& writer) {
+  std::vector<double> r(g.bin_centre), all(g.all_pairs.begin(), g.all_pairs.end()),
+      same(g.same_pairs.begin(), g.same_pairs.end());
+  for (double& v : r) v *= units.length;
+  io::AnalysisAttributes a{
+      {"self_pairs",
+       std::string(vortices.pair_correlation.options().self_pairs ? "counted" : "left out")},
+      {"self_g", g.self_g},
+      {"vortex_size_over_d", g.vortex_size},
+      {"definition", std::string("g(r): probability that two grains at distance r are in "
+                                 "the same vortex; l = sum (r + d) g / sum g")}};
+  writer.write_analysis_array("pair_correlation/r", r, {r.size()}, a);
+  writer.write_analysis_array("pair_correlation/g", g.g, {g.g.size()}, a);
+  writer.write_analysis_array("pair_correlation/all_pairs", all, {all.size()});
+  writer.write_analysis_array("pair_correlation/same_vortex_pairs", same, {same.size()});
+  const auto h = vortices.statistics.size_histogram();
+  std::vector<double> hist(std::max<std::size_t>(h.size(), 1), 0.0);  // one entry at least
+  std::copy(h.begin(), h.end(), hist.begin());
+  writer.write_analysis_array(
+      "vortices/size_histogram", hist, {hist.size()},
+      {{"definition", std::string("entry s: vortices of s grains, summed over snapshots")}});
+  const std::size_t snapshots = vortices.label_steps.size();
+  if (snapshots == 0) return;
+  const std::size_t grains = vortices.labels.size() / snapshots;
+  writer.write_analysis_integers(
+      "vortices/labels", vortices.labels, {snapshots, grains},
+      {{"definition",
+        std::string("per snapshot (row) and grain in id order: the label of the largest vortex "
+                    "holding the grain (0 the largest, by size then grain list), -1 outside "
+                    "any vortex")}});
+  writer.write_analysis_integers("vortices/label_steps", vortices.label_steps, {snapshots},
+                                 {{"definition", std::string("step of each snapshot")}});
+  writer.write_analysis_integers(
+      "vortices/label_frames", vortices.label_frames, {snapshots},
+      {{"definition",
+        std::string("index of each snapshot among /particles/grains frames, -1 if none")}});
+}
+
+}  // namespace
+
 void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* vortices,
                      double shear_rate, const UserUnits& units, io::SummaryJson& summary,
                      io::H5mdWriter* writer) {
@@ -143,92 +202,31 @@ void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* 
     summary.set("msd_fit_until_strain", msd->fit_until_time * shear_rate);
     summary.set("msd_crossover_strain", msd->crossover_strain);
     summary.set("msd_crossover", msd->crossover_msd);
-    std::vector<double> lag(msd->lag_time.size()), value(msd->msd.size());
-    for (std::size_t k = 0; k < lag.size(); ++k) {
-      lag[k] = msd->lag_time[k] * units.time;
-      value[k] = msd->msd[k] * units.length * units.length;
-    }
-    if (writer)
-      writer->write_analysis_array(
-          "msd/lag_time", lag, {lag.size()},
-          {{"unit", std::string("user time (t_i = d sqrt(rho/P) inside)")}});
-    if (writer)
-      writer->write_analysis_array(
-          "msd/value", value, {value.size()},
-          {{"definition", std::string("<(dy - <dy>)^2> over grains and time origins, own y motion, "
-                                      "centre-of-mass displacement removed")},
-           {"diffusivity_t_i_over_d2", d},
-           {"fit", std::string("least squares msd = 2 D t + c over t gamma_dot > fit_from")}});
+    if (writer) write_msd_arrays(*msd, units, *writer);
   }
-  if (vortices) {
-    const PairCorrelationResult g = vortices->pair_correlation.result();
-    const double l = g.vortex_size, l_err = g.vortex_size_err;
-    summary.set("vortex_size", l);
-    summary.set("vortex_size_err", l_err);
-    summary.set("vortex_self_pairs", vortices->pair_correlation.options().self_pairs);
-    summary.set("vortex_jamming_threshold",
-                std::string(vortices->touching() ? "touching" : "all_edges"));
-    summary.set("vortex_pair_weight",
-                std::string(vortices->pair_correlation.options().weight == PairWeight::Count
-                                ? "count"
-                                : "probability"));
-    summary.set("vortex_pair_distance",
-                std::string(vortices->pair_correlation.options().distance == PairDistance::Contact
-                                ? "contact"
-                                : "centres"));
-    summary.set("vortex_snapshots", vortices->statistics.snapshots());
-    summary.set("vortex_count", vortices->statistics.mean_vortex_count());
-    summary.set("vortex_fraction_of_grains", vortices->statistics.mean_fraction_in_vortices());
-    summary.set("vortex_mean_grains", vortices->statistics.mean_vortex_size());
-    if (msd) {
-      const double ratio = d / l;
-      summary.set("diffusivity_over_dl_ti", ratio);
-      summary.set("diffusivity_over_dl_ti_err",
-                  std::fabs(ratio) * std::hypot(d_err / d, l_err / l));
-    }
-    std::vector<double> r(g.bin_centre), all(g.all_pairs.begin(), g.all_pairs.end()),
-        same(g.same_pairs.begin(), g.same_pairs.end());
-    for (double& v : r) v *= units.length;
-    io::AnalysisAttributes a{
-        {"self_pairs",
-         std::string(vortices->pair_correlation.options().self_pairs ? "counted" : "left out")},
-        {"self_g", g.self_g},
-        {"vortex_size_over_d", l},
-        {"definition", std::string("g(r): probability that two grains at distance r are in "
-                                   "the same vortex; l = sum (r + d) g / sum g")}};
-    if (writer) writer->write_analysis_array("pair_correlation/r", r, {r.size()}, a);
-    if (writer) writer->write_analysis_array("pair_correlation/g", g.g, {g.g.size()}, a);
-    if (writer) writer->write_analysis_array("pair_correlation/all_pairs", all, {all.size()});
-    if (writer)
-      writer->write_analysis_array("pair_correlation/same_vortex_pairs", same, {same.size()});
-    const auto h = vortices->statistics.size_histogram();
-    std::vector<double> hist(std::max<std::size_t>(h.size(), 1), 0.0);  // one entry at least
-    std::copy(h.begin(), h.end(), hist.begin());
-    if (writer)
-      writer->write_analysis_array(
-          "vortices/size_histogram", hist, {hist.size()},
-          {{"definition", std::string("entry s: vortices of s grains, summed over snapshots")}});
-    const std::size_t snapshots = vortices->label_steps.size();
-    if (snapshots > 0) {
-      const std::size_t grains = vortices->labels.size() / snapshots;
-      if (writer)
-        writer->write_analysis_integers(
-            "vortices/labels", vortices->labels, {snapshots, grains},
-            {{"definition",
-              std::string(
-                  "per snapshot (row) and grain in id order: the label of the largest vortex "
-                  "holding the grain (0 the largest, by size then grain list), -1 outside "
-                  "any vortex")}});
-      if (writer)
-        writer->write_analysis_integers("vortices/label_steps", vortices->label_steps, {snapshots},
-                                        {{"definition", std::string("step of each snapshot")}});
-      if (writer)
-        writer->write_analysis_integers(
-            "vortices/label_frames", vortices->label_frames, {snapshots},
-            {{"definition",
-              std::string("index of each snapshot among /particles/grains frames, -1 if none")}});
-    }
+  if (!vortices) return;
+  const PairCorrelationResult g = vortices->pair_correlation.result();
+  const PairCorrelationOptions& o = vortices->pair_correlation.options();
+  const double l = g.vortex_size, l_err = g.vortex_size_err;
+  summary.set("vortex_size", l);
+  summary.set("vortex_size_err", l_err);
+  summary.set("vortex_self_pairs", o.self_pairs);
+  summary.set("vortex_jamming_threshold",
+              std::string(vortices->touching() ? "touching" : "all_edges"));
+  summary.set("vortex_pair_weight",
+              std::string(o.weight == PairWeight::Count ? "count" : "probability"));
+  summary.set("vortex_pair_distance",
+              std::string(o.distance == PairDistance::Contact ? "contact" : "centres"));
+  summary.set("vortex_snapshots", vortices->statistics.snapshots());
+  summary.set("vortex_count", vortices->statistics.mean_vortex_count());
+  summary.set("vortex_fraction_of_grains", vortices->statistics.mean_fraction_in_vortices());
+  summary.set("vortex_mean_grains", vortices->statistics.mean_vortex_size());
+  if (msd) {
+    const double ratio = d / l;
+    summary.set("diffusivity_over_dl_ti", ratio);
+    summary.set("diffusivity_over_dl_ti_err", std::fabs(ratio) * std::hypot(d_err / d, l_err / l));
   }
+  if (writer) write_vortex_arrays(*vortices, g, units, *writer);
 }
 
 }  // namespace shearcell
