@@ -216,7 +216,8 @@ def reanalyse(binary, base, snapshots, seed, log):
     lines[hits[0]] = f"seed = {seed}\n"
     with open(os.path.join(d, "config.toml"), "w") as f:
         f.writelines(lines)
-    args = [binary, "analyze", d, "--set", f"analysis.snapshots={snapshots}", "--quiet"]
+    args = [binary, "analyze", d, "--set", f"analysis.snapshots={snapshots}", "--quiet",
+            "--summary", os.path.join(d, "summary.json")]
     log(f"  analyze {os.path.basename(d)} ...")
     code, wall, cpu = run_command(args, os.path.join(d, "stderr.txt"))
     with open(os.path.join(d, "meta.json"), "w") as f:

@@ -15,6 +15,7 @@ namespace shearcell::testing {
 struct CommandResult {
   int status = -1;
   std::string err;
+  std::string out;
 };
 
 /// An empty scratch directory of this name under the temporary directory (one per process);
@@ -57,15 +58,16 @@ inline void write_text(const std::filesystem::path& p, const std::string& text) 
   f << text;
 }
 
-/// Runs `shearcell ARGS` (a shell fragment), capturing stderr; stdout is discarded.
+/// Runs `shearcell ARGS` (a shell fragment), capturing stderr and stdout.
 inline CommandResult shearcell(const std::string& args, const std::filesystem::path& scratch) {
-  const auto err = scratch / "stderr.txt";
-  const std::string cmd =
-      std::string("'") + SHEARCELL_BINARY + "' " + args + " > /dev/null 2> '" + err.string() + "'";
+  const auto err = scratch / "stderr.txt", out = scratch / "stdout.txt";
+  const std::string cmd = std::string("'") + SHEARCELL_BINARY + "' " + args + " > '" +
+                          out.string() + "' 2> '" + err.string() + "'";
   const int raw = std::system(cmd.c_str());
   CommandResult r;
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
   r.err = read_text(err);
+  r.out = read_text(out);
   return r;
 }
 

@@ -35,9 +35,10 @@ fit_from = 1.0
       "run '" + (dir / "scene.toml").string() + "' --out '" + out.string() + "' --quiet", dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const auto online = io::SummaryJson::read_numbers(out / "summary.json");
+  const std::string summary_text = testing::read_text(out / "summary.json");
   r = testing::shearcell("analyze '" + out.string() + "' --quiet", dir);
   ASSERT_EQ(r.status, 0) << r.err;
-  const auto offline = io::SummaryJson::read_numbers(out / "summary.json");
+  const auto offline = io::SummaryJson::read_numbers(out / "analysis.json");
   for (const char* key : {"vortex_size", "vortex_size_err", "vortex_count",
                           "vortex_fraction_of_grains", "vortex_snapshots"}) {
     ASSERT_TRUE(std::isfinite(online.at(key))) << key;
@@ -49,10 +50,12 @@ fit_from = 1.0
   ASSERT_TRUE(std::isfinite(d_off));
   EXPECT_LT(std::fabs(d_on - d_off), 3 * err) << d_on << " vs " << d_off;
   EXPECT_LT(std::fabs(d_on - d_off), 0.2 * d_on);
-  // The analysis arrays were rewritten in run.h5.
+  // The offline arrays beside the run's own in run.h5, whose summary is untouched.
   const io::H5mdReader reader(out / "run.h5");
-  EXPECT_TRUE(reader.has_analysis_array("pair_correlation/g"));
+  EXPECT_TRUE(reader.has_analysis_array("offline/pair_correlation/g"));
+  EXPECT_TRUE(reader.has_analysis_array("offline/msd/value"));
   EXPECT_TRUE(reader.has_analysis_array("msd/value"));
+  EXPECT_EQ(testing::read_text(out / "summary.json"), summary_text);
 }
 
 TEST(Analyze, RefusesADirectoryWithoutFrames) {

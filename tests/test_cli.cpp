@@ -98,12 +98,14 @@ TEST(Cli, AnExistingRunIsNeverOverwritten) {
   write_text(dir / "scene.toml", kTinyScene);
   std::filesystem::create_directories(dir / "out");
   write_text(dir / "out" / "run.h5", "precious");
+  write_text(dir / "out" / "checkpoint.h5", "precious");
   const auto r = shearcell(
       "run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "out").string() + "' --quiet",
       dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
   EXPECT_EQ(read_text(dir / "out" / "run.h5"), "precious");
+  EXPECT_EQ(read_text(dir / "out" / "checkpoint.h5"), "precious");
 }
 
 TEST(Cli, ForeignAndCorruptedCheckpointsAreRefused) {

@@ -49,7 +49,10 @@ void expect_identical(const SceneConfig& a, const SceneConfig& b) {
   EXPECT_SAME_FIELD(contact.restitution);
   EXPECT_SAME_FIELD(contact.friction);
   EXPECT_SAME_FIELD(contact.tangential_stiffness);
-  EXPECT_SAME_FIELD(cell.height);
+  // With a grain count the height is not used, and config.toml records none.
+  if (!a.grains.count || !b.grains.count) {
+    EXPECT_SAME_FIELD(cell.height);
+  }
   EXPECT_SAME_FIELD(cell.aspect);
   EXPECT_SAME_FIELD(flow.inertial_number);
   EXPECT_SAME_FIELD(flow.pressure);

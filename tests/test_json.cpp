@@ -180,6 +180,23 @@ TEST_F(JsonTest, SummaryParseRefusesWhatIsNotAFlatObjectWithClearMessages) {
   EXPECT_NE(message_of("").find("unexpected end of input"), std::string::npos);
 }
 
+TEST_F(JsonTest, AListOfStringsRoundTripsAndIsSkippedByReadNumbers) {
+  SummaryJson summary;
+  summary.set("grains", 402);
+  summary.set("warnings", std::vector<std::string>{"steady state not detected", "a \"quote\""});
+  summary.set("empty", std::vector<std::string>{});
+  const SummaryJson parsed = SummaryJson::parse(summary.to_string(), "text");
+  ASSERT_EQ(parsed.entries().size(), 3u);
+  EXPECT_EQ(std::get<std::vector<std::string>>(*parsed.find("warnings")),
+            (std::vector<std::string>{"steady state not detected", "a \"quote\""}));
+  EXPECT_TRUE(std::get<std::vector<std::string>>(*parsed.find("empty")).empty());
+  const auto path = temp_path("list.json");
+  summary.write_atomically(path);
+  const auto numbers = SummaryJson::read_numbers(path);
+  EXPECT_EQ(numbers.size(), 1u);
+  EXPECT_EQ(numbers.at("grains"), 402.0);
+}
+
 TEST_F(JsonTest, ReadingAMissingFileIsAnInputError) {
   try {
     SummaryJson::read_numbers(temp_path("absent.json"));

@@ -41,7 +41,8 @@ def collect(sweep: sweep_module.Sweep, out: Path, tiers: list[str]) -> tuple[lis
             for k, v in summary.items():
                 if k not in summary_keys:
                     summary_keys.append(k)
-                row[k] = v
+                # A list (the run's `warnings`) is one cell: its entries joined by " | ".
+                row[k] = " | ".join(v) if isinstance(v, list) else v
         else:
             row["status"] = "missing"
         row["projected_core_seconds"] = round(p.estimate_seconds * p.threads, 1)
@@ -80,6 +81,10 @@ def main(argv: list[str]) -> int:
     write_atomically(target, header, rows)
     done = sum(r["status"] == "done" for r in rows)
     print(f"aggregate: {target}: {done} of {len(rows)} points done", file=sys.stderr)
+    # The points whose runs warned of something (summary.json `warnings`): flagged, not hidden.
+    for r in rows:
+        if r.get("warnings"):
+            print(f"aggregate: warning: {r['point']}: {r['warnings']}", file=sys.stderr)
     return 0
 
 

@@ -1,8 +1,12 @@
 // shearcell: the command line of INTERFACE.md.
-//   shearcell run CONFIG.toml [--out DIR] [--set SECTION.KEY=VALUE]... [--threads N] [--resume]
-//   [--quiet] shearcell analyze DIR [--set analysis.KEY=VALUE]... [--summary FILE.json] shearcell
-//   info FILE.h5 shearcell check CONFIG.toml [--set SECTION.KEY=VALUE]...
-// Exit status: 0 success, 2 bad input (one message on stderr), 1 failure while running.
+//   shearcell run CONFIG.toml [--out DIR] [--set SECTION.KEY=VALUE]... [--threads N] [--quiet]
+//                 [--strict]
+//   shearcell run --resume --out DIR [CONFIG.toml] [--set SECTION.KEY=VALUE]...
+//   shearcell analyze DIR [--set analysis.KEY=VALUE]... [--summary FILE.json]
+//   shearcell check CONFIG.toml [--set SECTION.KEY=VALUE]...
+//   shearcell info FILE.h5
+// Options go before or after the positional argument. Exit status: 0 success, 2 bad input (one
+// message on stderr), 3 a finished run with warnings under --strict, 1 failure while running.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
@@ -13,12 +17,42 @@
 #include "src/config/config_loader.h"
 #include "src/core/errors.h"
 #include "src/engine/offline_analysis.h"
+#include "src/engine/run_context.h"
 #include "src/engine/run_driver.h"
 #include "src/engine/scene.h"
 #include "src/io/checkpoint_file.h"
 #include "src/io/h5md_writer.h"
 
 namespace {
+
+/// Where a checkpointed run stands: its phase, step, time and strain, and the window's progress.
+void print_checkpoint_progress(const shearcell::io::CheckpointData& data) {
+  const auto integer = [&](const char* name) -> long long {
+    const auto it = data.integers.find(name);
+    return it == data.integers.end() || it->second.empty() ? -1 : it->second[0];
+  };
+  const auto real = [&](const char* name) {
+    const auto it = data.reals.find(name);
+    return it == data.reals.end() || it->second.empty() ? 0.0 : it->second[0];
+  };
+  const long long phase = integer("driver/phase");
+  const double strain = real("sim/strain");
+  const char* name = phase >= 0 && phase <= 3
+                         ? shearcell::phase_name(static_cast<shearcell::Phase>(phase))
+                         : "unknown";
+  std::printf("  phase   %s\n", name);
+  std::printf("  step    %lld (time %.6g t_i, strain %.6g since the shear started)\n",
+              integer("sim/step"), real("sim/time"), strain);
+  const auto config = data.texts.find("config");
+  if (config == data.texts.end()) return;
+  const shearcell::SceneConfig c = shearcell::parse_config(config->second, "checkpointed config");
+  if (phase == static_cast<long long>(shearcell::Phase::Measure) ||
+      phase == static_cast<long long>(shearcell::Phase::Done)) {
+    const double start = real("driver/measure_start_strain");
+    std::printf("  window  %.6g of %.6g strains measured (steady state at strain %.6g)\n",
+                strain - start, c.run.measure_strain, start);
+  }
+}
 
 int run_main(int argc, char** argv) {
   CLI::App app{"shearcell: plane shear of polydisperse disks in a Lees-Edwards cell"};
@@ -29,17 +63,20 @@ int run_main(int argc, char** argv) {
   std::string config_path, out_dir;
   std::vector<std::string> overrides;
   int threads = 0;
-  bool resume = false, quiet = false;
+  bool resume = false, quiet = false, strict = false;
   long long stop_after = -1;
   CLI::App* run = app.add_subcommand("run", "run a scene");
-  run->add_option("config", config_path, "scene config (TOML)")->required();
+  run->add_option("config", config_path,
+                  "scene config (TOML); with --resume, default: the directory's config.toml");
   run->add_option("--out", out_dir, "output directory (default: out/<config name>)");
-  run->add_option("--set", overrides, "override a config key: SECTION.KEY=VALUE (repeatable)");
+  run->add_option("--set", overrides, "override a config key: SECTION.KEY=VALUE (repeatable)")
+      ->allow_extra_args(false);
   run->add_option("--threads", threads,
                   "threads (overrides run.threads; 0: every core, at most one per 1,500 grains)")
       ->check(CLI::Range(0, 1024));
   run->add_flag("--resume", resume, "continue the run checkpointed in the output directory");
-  run->add_flag("--quiet", quiet, "no progress on stderr");
+  run->add_flag("--quiet", quiet, "no progress or result block on stderr (warnings still)");
+  run->add_flag("--strict", strict, "exit with status 3 when the finished run has warnings");
   run->add_option("--stop-after-steps", stop_after,
                   "checkpoint and stop after this many steps (testing resume)")
       ->group("");
@@ -48,12 +85,14 @@ int run_main(int argc, char** argv) {
   std::vector<std::string> analyze_overrides;
   CLI::App* analyze = app.add_subcommand("analyze", "analyse the frames saved in a run directory");
   analyze->add_option("dir", analyze_dir, "run directory")->required();
-  analyze->add_option("--set", analyze_overrides, "override an analysis key: analysis.KEY=VALUE");
+  analyze->add_option("--set", analyze_overrides, "override an analysis key: analysis.KEY=VALUE")
+      ->allow_extra_args(false);
   analyze->add_flag("--quiet", quiet, "no progress on stderr");
   std::string analyze_summary;
   analyze->add_option(
       "--summary", analyze_summary,
-      "write the results to this JSON file only (run.h5 and summary.json untouched)");
+      "write the results to this JSON file only (default: DIR/analysis.json and "
+      "/analysis/offline in run.h5; the run's own summary.json and /analysis stay)");
 
   std::string check_path;
   std::vector<std::string> check_overrides;
@@ -61,8 +100,10 @@ int run_main(int argc, char** argv) {
       "check",
       "validate a scene and print what a run of it costs (grains, steps) as one JSON line");
   check->add_option("config", check_path, "scene config (TOML)")->required();
-  check->add_option("--set", check_overrides,
-                    "override a config key: SECTION.KEY=VALUE (repeatable)");
+  check
+      ->add_option("--set", check_overrides,
+                   "override a config key: SECTION.KEY=VALUE (repeatable)")
+      ->allow_extra_args(false);
   std::string info_path;
   CLI::App* info = app.add_subcommand("info", "what a run or checkpoint file holds");
   info->add_option("file", info_path, "run.h5 or checkpoint.h5")->required();
@@ -79,11 +120,33 @@ int run_main(int argc, char** argv) {
   }
 
   if (*run) {
+    if (config_path.empty()) {
+      // A resumed run reads its own directory's config unless given one.
+      if (!resume)
+        throw shearcell::InputError(
+            "run: a scene config is required (shearcell run CONFIG.toml), or --resume --out DIR "
+            "to continue the run in DIR with its own config.toml");
+      if (out_dir.empty())
+        throw shearcell::InputError(
+            "run --resume without a config: --out DIR is required (the run to continue)");
+      if (!std::filesystem::exists(std::filesystem::path(out_dir) / "checkpoint.h5"))
+        throw shearcell::InputError(
+            "--resume --out " + out_dir + ": no checkpoint.h5 there" +
+            (std::filesystem::exists(std::filesystem::path(out_dir) / "run.h5")
+                 ? " (the run stopped before its first checkpoint): run it again without "
+                   "--resume, which starts it afresh in this directory"
+                 : std::string(" (not a run directory)")));
+      config_path = (std::filesystem::path(out_dir) / "config.toml").string();
+      if (!std::filesystem::exists(config_path))
+        throw shearcell::InputError("--resume --out " + out_dir + ": " + config_path +
+                                    " does not exist (not a run directory)");
+    }
     shearcell::SceneConfig config = shearcell::load_config(config_path, overrides);
     shearcell::RunOptions options;
     options.out_dir = out_dir.empty()
                           ? std::filesystem::path("out") / std::filesystem::path(config_path).stem()
                           : std::filesystem::path(out_dir);
+    options.strict = strict;
     options.threads = threads;
     options.resume = resume;
     options.quiet = quiet;
@@ -120,6 +183,8 @@ int run_main(int argc, char** argv) {
       const auto data = shearcell::io::read_checkpoint(info_path);
       std::printf("%s: shearcell checkpoint (format %lld), verified checksum\n", info_path.c_str(),
                   static_cast<long long>(shearcell::io::kCheckpointFormatVersion));
+      print_checkpoint_progress(data);
+      std::printf("arrays:\n");
       for (const auto& [name, v] : data.reals)
         std::printf("  real    %-40s %zu\n", name.c_str(), v.size());
       for (const auto& [name, v] : data.integers)

@@ -719,7 +719,12 @@ std::string to_toml(const SceneConfig& config) {
     const std::optional<std::string> default_text = value_text(spec, defaults);
     text += "# " + std::string(spec.description) + " | allowed " + schema::allowed_text(spec) +
             " | default " + default_text.value_or("absent") + "\n";
-    if (const std::optional<std::string> value = value_text(spec, resolved)) {
+    if (spec.name == "cell.height" && resolved.grains.count) {
+      // The count sets the cell size (Scene): what ran is recorded, not a height nothing used.
+      text += "# " + std::string(spec.leaf()) +
+              " is not used: grains.count sets the cell size (summary.json cell_height is the "
+              "measured one)\n";
+    } else if (const std::optional<std::string> value = value_text(spec, resolved)) {
       text += std::string(spec.leaf()) + " = " + *value + "\n";
     } else {
       text += "# " + std::string(spec.leaf()) + " is absent\n";

@@ -1,5 +1,6 @@
 #include "src/engine/checkpoint_operation.h"
 
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <stdexcept>
@@ -49,14 +50,24 @@ SceneConfig parse(const std::string& text, const char* what) {
   }
 }
 
+std::string joined(const std::vector<std::string_view>& names) {
+  std::string out;
+  for (std::size_t k = 0; k < names.size(); ++k)
+    out += (k == 0 ? "" : k + 1 == names.size() ? " and " : ", ") + std::string(names[k]);
+  return out;
+}
+
 }  // namespace
 
 std::optional<std::string> first_config_difference(const std::string& checkpointed,
-                                                   const std::string& given) {
+                                                   const std::string& given,
+                                                   const std::vector<std::string_view>& ignored) {
   SceneConfig a = parse(checkpointed, "the checkpointed config");
   SceneConfig b = parse(given, "the config");
   for (const config_schema::KeySpec& key : config_schema::keys()) {
-    if (key.name == "run.threads") continue;
+    if (std::find(ignored.begin(), ignored.end(), key.name) != ignored.end()) continue;
+    // With a grain count the height is not used (and config.toml records none).
+    if (key.name == "cell.height" && a.grains.count && b.grains.count) continue;
     std::optional<std::string> difference;
     std::visit(
         [&](auto access) {
@@ -79,17 +90,25 @@ void CheckpointOperation::write(const std::function<void(SavingArchive&)>& visit
   write_checkpoint_atomically(path_, data);
 }
 
-void CheckpointOperation::load(const std::function<void(LoadingArchive&)>& visit_all) {
+void CheckpointOperation::load(
+    const std::function<void(LoadingArchive&, const std::optional<std::string>&)>& visit_all) {
   const io::CheckpointData data = io::read_checkpoint(path_);
   const auto it = data.texts.find("config");
   if (it == data.texts.end())
     throw InputError(path_.string() + ": not a shearcell run checkpoint (no config)");
-  // The checkpointed run must be the same scene; only the thread count may change.
-  if (const auto difference = first_config_difference(it->second, config_text_))
-    throw InputError("--resume: the config differs from the checkpointed run's in " + *difference);
+  // The checkpointed run must be the same scene; kResumeFreeKeys and kResumeBeforeWindowKeys
+  // aside.
+  std::vector<std::string_view> changeable = kResumeFreeKeys;
+  changeable.insert(changeable.end(), kResumeBeforeWindowKeys.begin(),
+                    kResumeBeforeWindowKeys.end());
+  if (const auto difference = first_config_difference(it->second, config_text_, changeable))
+    throw InputError("--resume: the config differs from the checkpointed run's in " + *difference +
+                     "; on --resume only " + joined(changeable) + " may change");
+  const std::optional<std::string> window_change =
+      first_config_difference(it->second, config_text_, kResumeFreeKeys);
   LoadingArchive a(data, path_.string());
   try {
-    visit_all(a);
+    visit_all(a, window_change);
   } catch (const std::invalid_argument& e) {
     throw InputError(path_.string() + ": corrupted or foreign checkpoint (" + e.what() + ")");
   }

@@ -1,12 +1,15 @@
 #pragma once
 // checkpoint.h5, written every `output.checkpoint_minutes` wall-clock minutes (checked where the
 // driver checks the wall clock), when the run stops early and at the end; and loaded on --resume,
-// after the checkpointed config is found to be the same scene (every key but run.threads).
+// after the checkpointed config is found to be the same scene (kResumeFreeKeys and, before the
+// measured window, kResumeBeforeWindowKeys may change).
 // What goes into it is each operation's visit(archive) (state_archive.h); this one adds the config.
 #include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "src/engine/state_archive.h"
 #include "src/engine/trigger.h"
@@ -14,11 +17,21 @@
 
 namespace shearcell {
 
+/// Keys a resumed run may change at any point: how it runs, not what it computes.
+inline const std::vector<std::string_view> kResumeFreeKeys = {"run.threads",
+                                                              "output.checkpoint_minutes"};
+/// Keys a resumed run may also change while its measured window has not begun (the window's
+/// blocks, MSD lags and snapshot strains are laid out from them when it opens).
+inline const std::vector<std::string_view> kResumeBeforeWindowKeys = {"run.measure_strain",
+                                                                      "run.steady_strain_max"};
+
 /// The first key (in the schema's order) whose value differs between two config texts, both
-/// parsed with the config loader, run.threads aside; nullopt when they are the same scene. The
-/// text names the key and both values. Throws InputError when either text does not parse.
+/// parsed with the config loader, the keys `ignored` aside; nullopt when they are the same scene.
+/// The text names the key and both values. Throws InputError when either text does not parse.
 std::optional<std::string> first_config_difference(const std::string& checkpointed,
-                                                   const std::string& given);
+                                                   const std::string& given,
+                                                   const std::vector<std::string_view>& ignored = {
+                                                       "run.threads"});
 
 class CheckpointOperation {
  public:
@@ -34,8 +47,11 @@ class CheckpointOperation {
   void mark(const Moment& now) { trigger_.mark(now); }
   /// Writes checkpoint.h5 atomically from `visit_all` (this operation's visit included).
   void write(const std::function<void(SavingArchive&)>& visit_all);
-  /// Reads checkpoint.h5, checks that it is this scene's, and loads it through `visit_all`.
-  void load(const std::function<void(LoadingArchive&)>& visit_all);
+  /// Reads checkpoint.h5, checks that it is this scene's (only kResumeFreeKeys and
+  /// kResumeBeforeWindowKeys may differ), and loads it through `visit_all`, which is told the
+  /// first change of a kResumeBeforeWindowKeys key (to refuse it once the window has begun).
+  void load(
+      const std::function<void(LoadingArchive&, const std::optional<std::string>&)>& visit_all);
 
   const Trigger& trigger() const { return trigger_; }
   const std::string& config_text() const { return config_text_; }

@@ -84,28 +84,30 @@ int analyze_run(const std::filesystem::path& dir, const std::vector<std::string>
       msd = acc.result();
     }
   }
-  // What this call recomputed from the frames; the rest of summary.json is the run's own.
+  // What this call recomputed from the frames, and with which settings: the run's own results
+  // (summary.json, /analysis) stay as the run wrote them.
   const std::string source =
       std::string("frames (shearcell analyze): ") + (msd && vortices ? "MSD and vortices"
                                                      : msd           ? "MSD"
                                                                      : "vortices");
-  if (!summary_path.empty()) {
-    io::SummaryJson summary;
-    report_analysis(msd, vortices.get(), scene.shear_rate, u, summary, nullptr);
-    summary.set("analysis_source", source);
-    summary.set("analysis_frames", frames);
-    summary.write_atomically(summary_path);
-    return 0;
-  }
-  io::SummaryJson summary = fs::exists(dir / "summary.json")
-                                ? io::SummaryJson::read(dir / "summary.json")
-                                : io::SummaryJson{};
-  io::H5mdWriter writer = io::H5mdWriter::open_for_append(dir / "run.h5", scene.grain_count);
-  report_analysis(msd, vortices.get(), scene.shear_rate, u, summary, &writer);
+  io::SummaryJson summary;
   summary.set("analysis_source", source);
   summary.set("analysis_frames", frames);
-  writer.flush();
-  summary.write_atomically(dir / "summary.json");
+  summary.set("analysis_frame_interval", *c.output.frame_interval);
+  summary.set("analysis_snapshots_asked", c.analysis.snapshots);
+  summary.set("analysis_bin_width", c.analysis.bin_width);
+  summary.set("analysis_fit_from", c.analysis.fit_from);
+  const fs::path json_path = summary_path.empty() ? dir / "analysis.json" : summary_path;
+  if (summary_path.empty()) {
+    io::H5mdWriter writer = io::H5mdWriter::open_for_append(dir / "run.h5", scene.grain_count);
+    writer.set_analysis_group("analysis/offline");
+    report_analysis(msd, vortices.get(), scene.shear_rate, u, summary, &writer);
+    writer.close();
+  } else {
+    report_analysis(msd, vortices.get(), scene.shear_rate, u, summary, nullptr);
+  }
+  summary.write_atomically(json_path);
+  if (!quiet) std::fprintf(stderr, "[analyze] wrote %s\n", json_path.string().c_str());
   return 0;
 }
 

@@ -74,19 +74,14 @@ void OnlineAnalysis::start(const Simulation& sim) {
   start_strain_ = sim.strain;
   next_snapshot_ = 0;
   const auto seed = static_cast<std::uint64_t>(c.run.seed);
-  if (c.output.frame_interval && *c.output.frame_interval > 0) {
-    const auto frames = frame_strains(c.run.measure_strain, *c.output.frame_interval);
-    snapshot_strains_.clear();
-    snapshot_frames_.clear();
-    for (std::int64_t k :
-         choose_snapshots(static_cast<std::int64_t>(frames.size()), c.analysis.snapshots, seed)) {
-      snapshot_strains_.push_back(frames[k]);
-      snapshot_frames_.push_back(k);
-    }
-  } else {
-    snapshot_strains_ = random_snapshot_strains(c.run.measure_strain, c.analysis.snapshots, seed);
-    snapshot_frames_.assign(snapshot_strains_.size(), -1);
-  }
+  const std::vector<double> frames =
+      c.output.frame_interval && *c.output.frame_interval > 0
+          ? frame_strains(c.run.measure_strain, *c.output.frame_interval)
+          : std::vector<double>{};
+  const SnapshotPlan plan =
+      plan_snapshots(c.run.measure_strain, frames, c.analysis.snapshots, seed);
+  snapshot_strains_ = plan.strains;
+  snapshot_frames_ = plan.frames;
 }
 
 void OnlineAnalysis::gather_by_id(const Simulation& sim) {

@@ -1,10 +1,13 @@
 #include "src/engine/output_recorder.h"
 
+#include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <limits>
 
 #include "src/core/errors.h"
 #include "src/engine/snapshot_schedule.h"
+#include "src/io/atomic_file.h"
 
 namespace shearcell {
 
@@ -35,12 +38,25 @@ void OutputRecorder::check_directory(const RunOptions& options) {
     if (!f) throw InputError("--out " + dir.string() + ": the output directory is not writable");
   }
   fs::remove(probe, ec);
-  const bool has_run = fs::exists(dir / "checkpoint.h5") || fs::exists(dir / "run.h5");
-  if (!options.resume && has_run)
-    throw InputError("--out " + dir.string() + " already holds a run (checkpoint.h5 or run.h5): " +
-                     "pass --resume to continue it, or choose another --out");
-  if (options.resume && !fs::exists(dir / "checkpoint.h5"))
-    throw InputError("--resume: " + (dir / "checkpoint.h5").string() + " does not exist");
+  const bool has_checkpoint = fs::exists(dir / "checkpoint.h5");
+  const bool finished = fs::exists(dir / "summary.json");
+  if (!options.resume && (has_checkpoint || finished))
+    throw InputError("--out " + dir.string() + " already holds a run (" +
+                     (has_checkpoint ? "checkpoint.h5" : "summary.json") +
+                     "): pass --resume to continue it, or choose another --out");
+  if (options.resume && !has_checkpoint)
+    throw InputError("--resume: " + (dir / "checkpoint.h5").string() + " does not exist" +
+                     (fs::exists(dir / "run.h5")
+                          ? " (the run stopped before its first checkpoint): run it again "
+                            "without --resume, which starts it afresh in this directory"
+                          : ""));
+  // A run stopped before its first checkpoint (killed, or a crash) cannot be continued: a fresh
+  // run takes the directory over, replacing its run.h5 and config.toml.
+  if (!options.resume && fs::exists(dir / "run.h5") && !options.quiet)
+    std::fprintf(stderr,
+                 "note: %s holds a run.h5 without checkpoint or summary (a run stopped before "
+                 "its first checkpoint): starting afresh there\n",
+                 dir.string().c_str());
 }
 
 void OutputRecorder::create_files(const RunContext& run, const std::string& config_text) {
@@ -139,7 +155,14 @@ void OutputRecorder::flush() {
   pending_ = {};
 }
 
-void OutputRecorder::resume_output() {
+void OutputRecorder::resume_output(const std::string& config_text) {
+  // config.toml records what runs: a resume that changed a free key (checkpoint_operation.h)
+  // replaces it.
+  const auto config_path = path_.parent_path() / "config.toml";
+  std::ifstream existing(config_path, std::ios::binary);
+  const std::string old_text((std::istreambuf_iterator<char>(existing)),
+                             std::istreambuf_iterator<char>());
+  if (old_text != config_text) io::write_text_atomically(config_path, config_text);
   // run.h5 may hold rows appended after this checkpoint (a flush just before a kill): cut them.
   auto writer = open_run_file();
   writer->truncate(checkpoint_rows_);

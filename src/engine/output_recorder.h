@@ -52,7 +52,7 @@ class OutputRecorder {
   void flush();
   std::unique_ptr<io::H5mdWriter> open_run_file() const;
   /// After a checkpoint was loaded: cuts run.h5 back to the rows that checkpoint recorded.
-  void resume_output();
+  void resume_output(const std::string& config_text);
 
   const Trigger& row_trigger() const { return row_trigger_; }
   /// The strain of the next frame (infinite when every frame is taken).

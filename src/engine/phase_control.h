@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "src/engine/run_context.h"
+#include "src/engine/state_archive.h"
 #include "src/engine/steady_state.h"
 #include "src/engine/trigger.h"
 
@@ -52,6 +53,13 @@ class PhaseControl {
   /// When the measured window ends.
   Trigger measure_end(const RunContext& run) const {
     return Trigger::at_strain(measure_start_strain_ + run.scene.config.run.measure_strain);
+  }
+
+  /// The phase a checkpoint holds, read before the rest is loaded.
+  static Phase checkpointed_phase(LoadingArchive& a) {
+    Phase p = Phase::Prepare;
+    a.integer("driver/phase", p);
+    return p;
   }
 
   template <class A>

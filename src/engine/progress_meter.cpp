@@ -8,15 +8,76 @@
 namespace shearcell {
 namespace {
 
-std::string format_eta(double seconds) {
-  char b[64];
+/// A duration for a human: rounded up to whole seconds (a second left shows as 1s, not 0), with
+/// the larger units only when they are non-zero.
+std::string format_duration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return std::string("-");
-  std::snprintf(b, sizeof b, "%dh%02dm%02ds", static_cast<int>(seconds / 3600),
-                static_cast<int>(seconds / 60) % 60, static_cast<int>(seconds) % 60);
+  const auto total = static_cast<long long>(std::ceil(seconds));
+  const long long h = total / 3600, m = total / 60 % 60, sec = total % 60;
+  char b[64];
+  if (h > 0)
+    std::snprintf(b, sizeof b, "%lldh%02lldm%02llds", h, m, sec);
+  else if (m > 0)
+    std::snprintf(b, sizeof b, "%lldm%02llds", m, sec);
+  else
+    std::snprintf(b, sizeof b, "%llds", sec);
   return std::string(b);
 }
 
 }  // namespace
+
+std::string ProgressMeter::line(const RunContext& run, const PhaseControl& phases,
+                                double particle_steps_per_second) const {
+  const Simulation& sim = run.sim;
+  const SceneConfig& c = run.scene.config;
+  const double grains = static_cast<double>(sim.grains.size());
+  const double strain_per_second =
+      particle_steps_per_second / grains * sim.parameters().dt * run.scene.shear_rate;
+  const double measure = c.run.measure_strain;
+  char where[160];
+  std::string eta;
+  const Phase phase = phases.phase();
+  switch (phase) {
+    case Phase::Prepare: {
+      // The compression's length is not known ahead; the shear after it is.
+      const double shear =
+          (c.run.steady_strain ? *c.run.steady_strain : c.run.steady_strain_max) + measure;
+      std::snprintf(where, sizeof where, "t = %.4g t_i, compressing to %s", sim.time,
+                    c.flow.pressure_control ? "P" : "the target packing");
+      eta = "run: this phase, then " + std::string(c.run.steady_strain ? "" : "at most ") +
+            format_duration(shear / strain_per_second);
+      break;
+    }
+    case Phase::Steady: {
+      const double end = c.run.steady_strain ? *c.run.steady_strain : c.run.steady_strain_max;
+      std::snprintf(where, sizeof where, "strain %.3f / %.4g (%s)", sim.strain, end,
+                    c.run.steady_strain ? "fixed" : "cap of auto detection");
+      eta = "run " + std::string(c.run.steady_strain ? "" : "at most ") +
+            format_duration((end - sim.strain + measure) / strain_per_second);
+      break;
+    }
+    case Phase::Measure: {
+      const double window = sim.strain - phases.measure_start_strain();
+      std::snprintf(where, sizeof where, "window strain %.3f / %.4g", window, measure);
+      eta = "run " + format_duration((measure - window) / strain_per_second);
+      break;
+    }
+    case Phase::Done:
+      std::snprintf(where, sizeof where, "window strain %.3f / %.4g",
+                    sim.strain - phases.measure_start_strain(), measure);
+      eta = "done";
+      break;
+  }
+  char rate[32] = "-";  // no step since the last line (a resumed run that was done)
+  if (particle_steps_per_second > 0)
+    std::snprintf(rate, sizeof rate, "%.3g", particle_steps_per_second);
+  char b[400];
+  std::snprintf(b, sizeof b, "[%s] %s  sigma_yy/P %.3f  phi %.4f  %s particle-steps/s  ETA %s",
+                phase_name(phase), where,
+                phase == Phase::Prepare ? sim.filtered_pressure : sim.filtered_stress_yy,
+                sim.packing_fraction(), rate, eta.c_str());
+  return std::string(b);
+}
 
 void ProgressMeter::account(const Moment& now, Phase before) {
   const double dt = now.wall_seconds - wall_mark_;
@@ -28,34 +89,23 @@ void ProgressMeter::account(const Moment& now, Phase before) {
 void ProgressMeter::print(const RunContext& run, const PhaseControl& phases, const Moment& now,
                           bool force) {
   if (!force && !trigger_.due(now)) return;
-  const Simulation& sim = run.sim;
   const double since = now.wall_seconds - trigger_.wall_mark();
   const double rate = static_cast<double>(now.step - trigger_.step_mark()) *
-                      static_cast<double>(sim.grains.size()) / std::max(since, 1e-9);
+                      static_cast<double>(run.sim.grains.size()) / std::max(since, 1e-9);
   trigger_.mark(now);
   if (run.options.quiet) return;
-  const SceneConfig& c = run.scene.config;
-  std::string target = "-", eta = "-";
-  const double strain_per_second =
-      rate / static_cast<double>(sim.grains.size()) * sim.parameters().dt * run.scene.shear_rate;
-  double strain_shown = sim.strain;
   const Phase phase = phases.phase();
-  if (phase == Phase::Steady) {
-    const double end = c.run.steady_strain ? *c.run.steady_strain : c.run.steady_strain_max;
-    target = c.run.steady_strain ? std::to_string(end) : "auto";
-    eta = format_eta((end - sim.strain + c.run.measure_strain) / strain_per_second) +
-          (c.run.steady_strain ? "" : " (at most)");
-  } else if (phase == Phase::Measure) {
-    strain_shown = sim.strain - phases.measure_start_strain();
-    target = std::to_string(c.run.measure_strain);
-    eta = format_eta((c.run.measure_strain - strain_shown) / strain_per_second);
+  const std::string text = line(run, phases, rate);
+  if (terminal_) {
+    // One line per phase, rewritten in place; a new phase (or the end) keeps the last one.
+    if (printed_phase_ >= 0 && printed_phase_ != static_cast<int>(phase)) std::fputc('\n', stderr);
+    std::fprintf(stderr, "\r%s\033[K", text.c_str());
+    if (phase == Phase::Done) std::fputc('\n', stderr);
+    std::fflush(stderr);
+  } else {
+    std::fprintf(stderr, "%s\n", text.c_str());
   }
-  std::fprintf(stderr,
-               "[%s] t = %.4g t_i  strain %.3f / %s  sigma_yy/P %.3f  phi %.4f  %.3g "
-               "particle-steps/s  ETA %s\n",
-               phase_name(phase), sim.time, strain_shown, target.c_str(),
-               phase == Phase::Prepare ? sim.filtered_pressure : sim.filtered_stress_yy,
-               sim.packing_fraction(), rate, eta.c_str());
+  printed_phase_ = static_cast<int>(phase);
 }
 
 }  // namespace shearcell

@@ -1,8 +1,15 @@
 #pragma once
-// Progress on stderr (phase, strain reached, particle-steps/s, ETA) every two wall-clock seconds,
-// and the run's wall-time accounts (summed over the processes of a resumed run) that the summary
+// Progress on stderr every two wall-clock seconds: the phase with its own target (the compression
+// time; the shear strain of the transient against its end; the strain within the measured window
+// against its length), the stress, packing, particle-steps/s and the ETA of the whole run. On a
+// terminal one line per phase, rewritten in place; otherwise one plain line each time. Also the
+// run's wall-time accounts (summed over the processes of a resumed run) that the summary
 // reports: the whole run's, and the measured window's with its steps.
+#include <unistd.h>
+
 #include <cstdint>
+#include <cstdio>
+#include <string>
 
 #include "src/engine/phase_control.h"
 #include "src/engine/run_context.h"
@@ -27,6 +34,9 @@ class ProgressMeter {
   void account(const Moment& now, Phase before);
   /// The progress line, when its trigger fires (or `force`); nothing with --quiet.
   void print(const RunContext& run, const PhaseControl& phases, const Moment& now, bool force);
+  /// The progress text at `particle_steps_per_second` (no newline).
+  std::string line(const RunContext& run, const PhaseControl& phases,
+                   double particle_steps_per_second) const;
 
   const Trigger& trigger() const { return trigger_; }
   double wall_seconds() const { return wall_seconds_; }
@@ -42,6 +52,8 @@ class ProgressMeter {
 
  private:
   Trigger trigger_ = Trigger::every_seconds(kProgressSeconds);
+  bool terminal_ = isatty(fileno(stderr)) != 0;
+  int printed_phase_ = -1;  ///< the phase of the last line printed, -1 before the first
   double wall_mark_ = 0;
   double wall_seconds_ = 0, measure_wall_seconds_ = 0;
   std::int64_t measure_steps_ = 0;

@@ -6,7 +6,7 @@
 //   AnalysisOperation   the online analyses of the measured window      every step of it
 //   ProgressMeter       progress line, ETA, wall-time accounts          every 2 s (wall clock)
 //   CheckpointOperation checkpoint.h5, --resume                         every checkpoint_minutes
-//   SummaryWriter       the window's statistics, summary.json           when done
+//   SummaryWriter       the window's statistics, summary.json, warnings when done
 // The wall clock is read every 64 steps and at each change of phase.
 #include "src/engine/run_driver.h"
 
@@ -17,6 +17,9 @@
 #include <csignal>
 #include <cstdio>
 #include <optional>
+#include <string>
+#include <variant>
+#include <vector>
 
 #include "src/config/config_loader.h"
 #include "src/core/errors.h"
@@ -26,6 +29,7 @@
 #include "src/engine/phase_control.h"
 #include "src/engine/progress_meter.h"
 #include "src/engine/run_context.h"
+#include "src/engine/run_warnings.h"
 #include "src/engine/summary_writer.h"
 #include "src/engine/trigger.h"
 
@@ -89,12 +93,21 @@ void RunDriver::visit(A& a) {
 void RunDriver::start() {
   OutputRecorder::check_directory(run_.options);
   if (run_.options.resume) {
-    checkpoint_.load([this](LoadingArchive& a) {
+    bool window_changed = false;
+    checkpoint_.load([&](LoadingArchive& a, const std::optional<std::string>& window_change) {
+      if (window_change && PhaseControl::checkpointed_phase(a) >= Phase::Measure)
+        throw InputError("--resume: " + *window_change +
+                         ", but the checkpointed run is past the start of its measured window, "
+                         "whose blocks, MSD lags and snapshot strains that key laid out: start a "
+                         "new run with it, or resume with the checkpointed value");
+      window_changed = window_change.has_value();
       run_.prepare_load();
       visit(a);
     });
     run_.check_loaded(checkpoint_.path().string());
-    recorder_.resume_output();
+    // The window's blocks, laid out from its new length (empty before the window).
+    if (window_changed) summary_ = SummaryWriter(run_);
+    recorder_.resume_output(checkpoint_.config_text());
   } else {
     phases_.start_prepare(run_);
     recorder_.create_files(run_, checkpoint_.config_text());
@@ -170,9 +183,18 @@ int RunDriver::execute() {
   progress_.account(end, Phase::Done);
   progress_.print(run_, phases_, end, true);
   recorder_.flush();
-  if (SummaryWriter::due(phases_)) summary_.write(run_, phases_, progress_, recorder_, analyses_);
+  std::vector<std::string> warnings;
+  if (SummaryWriter::due(phases_)) {
+    const io::SummaryJson summary = summary_.write(run_, phases_, progress_, recorder_, analyses_);
+    if (const auto* w = std::get_if<std::vector<std::string>>(summary.find("warnings")))
+      warnings = *w;
+    if (!run_.options.quiet)
+      std::fprintf(stderr, "%s", result_block(summary, run_.options.out_dir).c_str());
+  }
   write_checkpoint();
-  return 0;
+  // Warnings reach stderr even with --quiet: a run that went wrong never ends silently.
+  for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  return run_.options.strict && !warnings.empty() ? kExitWarnings : 0;
 }
 
 }  // namespace

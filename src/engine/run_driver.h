@@ -15,6 +15,8 @@ struct RunOptions {
   int threads = 0;  ///< overrides run.threads when > 0
   bool resume = false;
   bool quiet = false;
+  /// Any warning of the finished run (summary.json `warnings`) makes the exit status 3.
+  bool strict = false;
   /// Stop after this many steps in this process, as if interrupted (tests of resume); < 0: never.
   long long stop_after_steps = -1;
 };
@@ -26,8 +28,12 @@ struct RunOptions {
 inline constexpr std::int64_t kGrainsPerAutomaticThread = 1500;
 int automatic_thread_count(std::int64_t grains, int cores);
 
-/// Runs the scene; returns the exit status (0 done, 1 failure, 130/143 interrupted by
-/// SIGINT/SIGTERM after writing a checkpoint). Throws InputError for bad input before any work.
+/// Exit status of a finished run with warnings under RunOptions::strict.
+inline constexpr int kExitWarnings = 3;
+
+/// Runs the scene; returns the exit status (0 done, 3 done with warnings under --strict, 1
+/// failure, 130/143 interrupted by SIGINT/SIGTERM after writing a checkpoint). Throws InputError
+/// for bad input before any work.
 int run_scene(const SceneConfig& config, const RunOptions& options);
 
 /// Installs the SIGINT/SIGTERM handlers that ask a running scene to checkpoint and stop.

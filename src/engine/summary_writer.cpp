@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "src/engine/run_warnings.h"
 #include "src/io/summary_json.h"
 
 namespace shearcell {
@@ -59,15 +60,20 @@ void SummaryWriter::write_statistics(io::SummaryJson& j, const RunContext& run) 
   j.set("cell_length", run.sim.box.length);
 }
 
-void SummaryWriter::write(const RunContext& run, const PhaseControl& phases,
-                          const ProgressMeter& progress, OutputRecorder& recorder,
-                          AnalysisOperation& analyses) {
+io::SummaryJson SummaryWriter::write(const RunContext& run, const PhaseControl& phases,
+                                     const ProgressMeter& progress, OutputRecorder& recorder,
+                                     AnalysisOperation& analyses) {
   const SceneConfig& c = run.scene.config;
   const Simulation& sim = run.sim;
   io::SummaryJson j;
   write_statistics(j, run);
   j.set("strain_steady", phases.steady_strain());
-  j.set("steady_detected", c.run.steady_strain ? true : phases.steady_detected());
+  // How the transient ended: "fixed" (run.steady_strain), "detected" (the rule of
+  // steady_state.h held) or "cap" (run.steady_strain_max reached first).
+  j.set("steady_detected", !c.run.steady_strain && phases.steady_detected());
+  j.set("steady_end", std::string(c.run.steady_strain        ? "fixed"
+                                  : phases.steady_detected() ? "detected"
+                                                             : "cap"));
   // Where MSER put the end of the transient (the measurement starts later, at strain_steady).
   j.set("steady_truncation_strain",
         c.run.steady_strain ? NAN : phases.detector().truncation_strain());
@@ -98,7 +104,9 @@ void SummaryWriter::write(const RunContext& run, const PhaseControl& phases,
     j.set("analysis_wall_seconds", analyses.wall_seconds());
     j.set("analysis_cost_fraction", analyses.wall_seconds() / measure_wall);
   }
+  j.set("warnings", run_warnings(j, c));
   j.write_atomically(run.options.out_dir / "summary.json");
+  return j;
 }
 
 }  // namespace shearcell

@@ -20,9 +20,11 @@ class SummaryWriter {
   static bool due(const PhaseControl& phases) { return phases.done(); }
   /// Every stress sample: into the measured window's sums and blocks.
   void on_sample(const Sample& s, const RunContext& run, const PhaseControl& phases);
-  /// Writes summary.json (and, through the analyses, /analysis in run.h5).
-  void write(const RunContext& run, const PhaseControl& phases, const ProgressMeter& progress,
-             OutputRecorder& recorder, AnalysisOperation& analyses);
+  /// Writes summary.json (and, through the analyses, /analysis in run.h5), its `warnings`
+  /// (run_warnings.h) last; returns what it wrote.
+  io::SummaryJson write(const RunContext& run, const PhaseControl& phases,
+                        const ProgressMeter& progress, OutputRecorder& recorder,
+                        AnalysisOperation& analyses);
 
   const SampleSums& measure_sums() const { return measure_sums_; }
 

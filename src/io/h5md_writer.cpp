@@ -312,9 +312,10 @@ void H5mdWriter::append_observable(std::string_view name, std::int64_t step, dou
 
 namespace {
 template <class T>
-void write_analysis_dataset(h5::File& file, std::string_view path, std::span<const T> data,
-                            std::vector<hsize_t> shape, const AnalysisAttributes& attributes) {
-  const std::string name = "analysis/" + std::string(path);
+void write_analysis_dataset(h5::File& file, const std::string& group, std::string_view path,
+                            std::span<const T> data, std::vector<hsize_t> shape,
+                            const AnalysisAttributes& attributes) {
+  const std::string name = group + "/" + std::string(path);
   if (h5::exists(file, name)) h5::remove_link(file, name);
   if (shape.empty()) shape.push_back(data.size());
   const h5::Dataset dataset = h5::write_dataset<T>(file, name, data, shape);
@@ -330,14 +331,15 @@ void H5mdWriter::write_analysis_array(std::string_view path, std::span<const dou
                                       std::vector<hsize_t> shape,
                                       const AnalysisAttributes& attributes) {
   check_relative_name("analysis", path);
-  write_analysis_dataset<double>(file_, path, data, std::move(shape), attributes);
+  write_analysis_dataset<double>(file_, analysis_group_, path, data, std::move(shape), attributes);
 }
 
 void H5mdWriter::write_analysis_integers(std::string_view path, std::span<const std::int64_t> data,
                                          std::vector<hsize_t> shape,
                                          const AnalysisAttributes& attributes) {
   check_relative_name("analysis", path);
-  write_analysis_dataset<std::int64_t>(file_, path, data, std::move(shape), attributes);
+  write_analysis_dataset<std::int64_t>(file_, analysis_group_, path, data, std::move(shape),
+                                       attributes);
 }
 
 std::map<std::string, std::int64_t> H5mdWriter::row_counts() const {

@@ -75,8 +75,12 @@ class H5mdWriter {
   void append_observable(std::string_view name, std::int64_t step, double time,
                          std::span<const double> value_row);
 
-  /// Writes /analysis/<path> with the given shape ({} means one dimension of data.size()),
-  /// replacing any earlier dataset of that name. Throws RunError.
+  /// The group write_analysis_* write below: "analysis" (the run's own results) unless changed;
+  /// `shearcell analyze` writes below "analysis/offline" so the run's results stay as they were.
+  void set_analysis_group(std::string group) { analysis_group_ = std::move(group); }
+
+  /// Writes /<analysis group>/<path> with the given shape ({} means one dimension of
+  /// data.size()), replacing any earlier dataset of that name. Throws RunError.
   void write_analysis_array(std::string_view path, std::span<const double> data,
                             std::vector<hsize_t> shape, const AnalysisAttributes& attributes = {});
   /// The same for integer data (vortex labels, snapshot steps).
@@ -118,6 +122,7 @@ class H5mdWriter {
   std::filesystem::path path_;
   h5::File file_;
   std::int64_t grain_count_ = 0;
+  std::string analysis_group_ = "analysis";
   std::map<std::string, TimeSeries, std::less<>> series_;
   std::vector<double> interleaved_;  // (N, 2) staging buffer reused by every frame
 };

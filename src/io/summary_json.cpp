@@ -50,6 +50,9 @@ void SummaryJson::set(std::string_view key, std::string value) {
 void SummaryJson::set(std::string_view key, bool value) {
   set_in_order(entries_, key, value);
 }
+void SummaryJson::set(std::string_view key, std::vector<std::string> value) {
+  set_in_order(entries_, key, std::move(value));
+}
 
 bool SummaryJson::contains(std::string_view key) const {
   return find(key) != nullptr;
@@ -134,10 +137,23 @@ SummaryJson SummaryJson::parse(std::string_view text, std::string_view source_na
       case Json::value_t::null:
         summary.set(key, std::numeric_limits<double>::quiet_NaN());
         break;
+      case Json::value_t::array: {
+        std::vector<std::string> texts;
+        for (const Json& element : value) {
+          if (!element.is_string())
+            throw error("the value of " + json_quoted(key) + " is a nested list holding a " +
+                        std::string(element.type_name()) +
+                        "; the only list a summary holds is one of strings");
+          texts.push_back(element.get<std::string>());
+        }
+        summary.set(key, std::move(texts));
+        break;
+      }
       default:
-        throw error("the value of " + json_quoted(key) + " is a nested " +
-                    std::string(value.type_name()) +
-                    "; a summary is one flat object of numbers, booleans, strings and null");
+        throw error(
+            "the value of " + json_quoted(key) + " is a nested " + std::string(value.type_name()) +
+            "; a summary is one flat object of numbers, booleans, strings, null and lists of "
+            "strings");
     }
   }
   return summary;

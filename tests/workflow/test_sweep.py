@@ -66,6 +66,10 @@ def test_tiny_sweep_end_to_end(tmp_path):
         summary = json.loads((out / "runs" / row["point"] / "summary.json").read_text())
         assert float(row["effective_friction"]) == summary["effective_friction"]
         assert float(row["flow.inertial_number"]) == summary["inertial_number_target"]
+        # The run's warnings (a list) in one cell; a point that warned is named on stderr.
+        assert row["warnings"] == " | ".join(summary["warnings"])
+        if summary["warnings"]:
+            assert f"warning: {row['point']}" in r.stderr
     index = (out / "figures" / "index.txt").read_text()
     pngs = sorted(p.name for p in (out / "figures").glob("*.png"))
     for name in ["msd.png", "diffusivity.png", "vortex_size.png", "pair_correlation.png", "snapshots.png",
