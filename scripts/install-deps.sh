@@ -11,7 +11,7 @@ packages=(
 for option in "$@"; do
   case "$option" in
     --with-lammps) packages+=(lammps openmpi-bin) ;;
-    --with-workflow) packages+=(snakemake python3-pytest) ;;
+    --with-workflow) packages+=(snakemake python3-pytest python3-mdanalysis) ;;
     --with-slurm) packages+=(slurmctld slurmd slurm-client munge) ;;
   esac
 done

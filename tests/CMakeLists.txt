@@ -53,4 +53,11 @@ if(SHEARCELL_PYTHON)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(workflow.pytest PROPERTIES LABELS default TIMEOUT 900
                        ENVIRONMENT "SHEARCELL=$<TARGET_FILE:shearcell>")
+  # `shearcell export --format h5md3d` read by MDAnalysis (skips when it is not installed).
+  add_test(NAME export.mdanalysis
+           COMMAND ${SHEARCELL_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/export
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(export.mdanalysis PROPERTIES LABELS default TIMEOUT 300
+                       SKIP_REGULAR_EXPRESSION "[0-9]+ skipped"
+                       ENVIRONMENT "SHEARCELL=$<TARGET_FILE:shearcell>")
 endif()

@@ -2,6 +2,7 @@
 //   shearcell run CONFIG.toml [--out DIR] [--set SECTION.KEY=VALUE]... [--threads N] [--resume]
 //   [--quiet] shearcell analyze DIR [--set analysis.KEY=VALUE]... [--summary FILE.json] shearcell
 //   info FILE.h5 shearcell check CONFIG.toml [--set SECTION.KEY=VALUE]...
+//   shearcell export DIR --format xyz|h5md3d [--frames FIRST:LAST:STEP] [--out FILE]
 // Exit status: 0 success, 2 bad input (one message on stderr), 1 failure while running.
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -17,6 +18,7 @@
 #include "src/engine/scene.h"
 #include "src/io/checkpoint_file.h"
 #include "src/io/h5md_writer.h"
+#include "src/io/trajectory_export.h"
 
 namespace {
 
@@ -66,6 +68,18 @@ int run_main(int argc, char** argv) {
   std::string info_path;
   CLI::App* info = app.add_subcommand("info", "what a run or checkpoint file holds");
   info->add_option("file", info_path, "run.h5 or checkpoint.h5")->required();
+
+  shearcell::io::TrajectoryExportRequest export_request;
+  std::string export_dir, export_out;
+  CLI::App* export_command = app.add_subcommand(
+      "export", "the saved frames as extended XYZ (OVITO) or 3D H5MD (MDAnalysis)");
+  export_command->add_option("dir", export_dir, "run directory")->required();
+  export_command->add_option("--format", export_request.format, "xyz or h5md3d")->required();
+  export_command->add_option(
+      "--frames", export_request.frames,
+      "FIRST:LAST:STEP among the saved frames, LAST excluded (default: all)");
+  export_command->add_option("--out", export_out,
+                             "file to write (default: DIR/trajectory.xyz or DIR/trajectory.h5md)");
 
   try {
     app.parse(argc, argv);
@@ -130,6 +144,14 @@ int run_main(int argc, char** argv) {
     }
     const shearcell::io::H5mdReader reader(info_path);
     std::printf("%s", reader.describe().c_str());
+    return 0;
+  }
+  if (*export_command) {
+    export_request.run_dir = export_dir;
+    export_request.out = export_out;
+    const auto result = shearcell::io::export_trajectory(export_request);
+    std::printf("%s: %lld frames (%s)\n", result.out.c_str(), static_cast<long long>(result.frames),
+                export_request.format.c_str());
     return 0;
   }
   return 2;

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "src/core/errors.h"
+#include "src/engine/run_file_units.h"
 #include "src/engine/snapshot_schedule.h"
 
 namespace shearcell {
@@ -53,7 +54,8 @@ void OutputRecorder::create_files(const RunContext& run, const std::string& conf
   const Grains& g = run.sim.grains;
   std::vector<double> diameters;
   gather_in_id_order(g, g.radius, diameters, [&](double r) { return 2.0 * r * units_.length; });
-  io::H5mdWriter writer = io::H5mdWriter::create(path_, grain_count_, diameters, SHEARCELL_VERSION);
+  io::H5mdWriter writer = io::H5mdWriter::create(path_, grain_count_, diameters, SHEARCELL_VERSION,
+                                                 run_file_units(units_));
   writer.declare_observable("stress", {2, 2});
   written_rows_ = writer.row_counts();
   writer.close();
@@ -125,7 +127,8 @@ void OutputRecorder::write_frame(const Simulation& sim) {
 }
 
 std::unique_ptr<io::H5mdWriter> OutputRecorder::open_run_file() const {
-  return std::make_unique<io::H5mdWriter>(io::H5mdWriter::open_for_append(path_, grain_count_));
+  return std::make_unique<io::H5mdWriter>(
+      io::H5mdWriter::open_for_append(path_, grain_count_, run_file_units(units_)));
 }
 
 void OutputRecorder::flush() {

@@ -141,12 +141,29 @@ std::vector<std::string> observable_series(const h5::File& file,
 
 // --- H5mdWriter ----------------------------------------------------------------------------------
 
-H5mdWriter::H5mdWriter(std::filesystem::path path, h5::File file, std::int64_t grain_count)
-    : path_(std::move(path)), file_(std::move(file)), grain_count_(grain_count) {}
+H5mdWriter::H5mdWriter(std::filesystem::path path, h5::File file, std::int64_t grain_count,
+                       RunUnits units)
+    : path_(std::move(path)),
+      file_(std::move(file)),
+      grain_count_(grain_count),
+      units_(std::move(units)) {}
+
+const std::string& H5mdWriter::value_unit(std::string_view key) const {
+  static const std::string kDimensionless;
+  if (key == kEdgesSeries || key == kPositionSeries) return units_.length;
+  if (key == kVelocitySeries) return units_.velocity;
+  if (key == kAngularVelocitySeries) return units_.angular_velocity;
+  constexpr std::string_view kObservables = "observables/";
+  if (key.starts_with(kObservables)) {
+    const auto found = units_.observables.find(key.substr(kObservables.size()));
+    if (found != units_.observables.end()) return found->second;
+  }
+  return kDimensionless;
+}
 
 H5mdWriter H5mdWriter::create(const std::filesystem::path& path, std::int64_t grain_count,
                               std::span<const double> diameters_by_id,
-                              std::string_view creator_version) {
+                              std::string_view creator_version, RunUnits units) {
   if (grain_count <= 0) {
     throw RunError("cannot create '" + path.string() + "': a run needs at least one grain");
   }
@@ -155,7 +172,7 @@ H5mdWriter H5mdWriter::create(const std::filesystem::path& path, std::int64_t gr
                    "': " + std::to_string(diameters_by_id.size()) + " diameters for " +
                    std::to_string(grain_count) + " grains");
   }
-  H5mdWriter writer(path, h5::create_file(path), grain_count);
+  H5mdWriter writer(path, h5::create_file(path), grain_count, std::move(units));
   const h5::File& file = writer.file_;
 
   const h5::Group h5md = h5::require_group(file, "h5md");
@@ -165,6 +182,12 @@ H5mdWriter H5mdWriter::create(const std::filesystem::path& path, std::int64_t gr
   const h5::Group creator = h5::require_group(h5md, "creator");
   h5::write_attribute(creator, "name", kCreatorName);
   h5::write_attribute(creator, "version", creator_version);
+  if (!writer.units_.system.empty()) {
+    const h5::Group units_module = h5::require_group(h5md, "modules/units");
+    const std::array<std::int64_t, 2> module_version = {1, 0};
+    h5::write_attribute(units_module, "version", std::span<const std::int64_t>(module_version));
+    h5::write_attribute(units_module, "system", writer.units_.system);
+  }
 
   const h5::Group grains = h5::require_group(file, "particles/grains");
   const h5::Group box = h5::require_group(grains, "box");
@@ -173,7 +196,9 @@ H5mdWriter H5mdWriter::create(const std::filesystem::path& path, std::int64_t gr
   h5::write_attribute(box, "boundary", std::span<const std::string>(boundary));
 
   const std::array<hsize_t, 1> per_grain = {static_cast<hsize_t>(grain_count)};
-  h5::write_dataset<double>(grains, "diameter", diameters_by_id, per_grain);
+  const h5::Dataset diameter =
+      h5::write_dataset<double>(grains, "diameter", diameters_by_id, per_grain);
+  if (!writer.units_.length.empty()) h5::write_attribute(diameter, "unit", writer.units_.length);
   std::vector<std::int64_t> ids(static_cast<std::size_t>(grain_count));
   std::iota(ids.begin(), ids.end(), std::int64_t{0});
   h5::write_dataset<std::int64_t>(grains, "id", ids, per_grain);
@@ -185,7 +210,7 @@ H5mdWriter H5mdWriter::create(const std::filesystem::path& path, std::int64_t gr
 }
 
 H5mdWriter H5mdWriter::open_for_append(const std::filesystem::path& path,
-                                       std::int64_t expected_grain_count) {
+                                       std::int64_t expected_grain_count, RunUnits units) {
   h5::File file = h5::open_file(path, h5::Access::kReadWrite);
   const RunFileLayout layout = validate_run_file(file, path);
   if (layout.grain_count != expected_grain_count) {
@@ -193,7 +218,7 @@ H5mdWriter H5mdWriter::open_for_append(const std::filesystem::path& path,
                      std::to_string(layout.grain_count) + " grains, the checkpoint " +
                      std::to_string(expected_grain_count));
   }
-  H5mdWriter writer(path, std::move(file), layout.grain_count);
+  H5mdWriter writer(path, std::move(file), layout.grain_count, std::move(units));
   try {
     for (std::string_view key : kFrameSeries) writer.load_series(std::string(key));
     std::vector<std::string> incomplete;
@@ -216,6 +241,9 @@ H5mdWriter::TimeSeries& H5mdWriter::create_series(const std::string& key,
   series.step = h5::create_extendable_dataset<std::int64_t>(group, "step", {});
   series.time = h5::create_extendable_dataset<double>(group, "time", {});
   series.value = h5::create_extendable_dataset<double>(group, "value", row_shape);
+  if (!units_.time.empty()) h5::write_attribute(series.time, "unit", units_.time);
+  if (const std::string& unit = value_unit(key); !unit.empty())
+    h5::write_attribute(series.value, "unit", unit);
   series.row_size = std::accumulate(row_shape.begin(), row_shape.end(), std::size_t{1},
                                     [](std::size_t a, hsize_t b) { return a * b; });
   series.row_shape = std::move(row_shape);
@@ -507,6 +535,15 @@ H5mdArray H5mdReader::read_analysis_array(std::string_view path) const {
   return reading(path_, [&] {
     const h5::Dataset dataset = h5::open_dataset(file_, "analysis/" + std::string(path));
     return H5mdArray{h5::shape_of(dataset), h5::read_all<double>(dataset)};
+  });
+}
+
+std::vector<std::int64_t> H5mdReader::read_analysis_integers(std::string_view path) const {
+  if (!has_analysis_array(path)) {
+    throw InputError("'" + path_.string() + "' has no analysis result '" + std::string(path) + "'");
+  }
+  return reading(path_, [&] {
+    return h5::read_all<std::int64_t>(h5::open_dataset(file_, "analysis/" + std::string(path)));
   });
 }
 

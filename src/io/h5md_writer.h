@@ -5,6 +5,7 @@
 //   /h5md                      @version = [1, 1]
 //     author                   @name = "shearcell"
 //     creator                  @name = "shearcell", @version = <engine version>
+//     modules/units            @version = [1, 0], @system: the symbols the unit strings use
 //   /particles/grains
 //     box                      @dimension = 2, @boundary = ["periodic", "periodic"]
 //       edges/{step,time,value}   value (T, 2, 2): [[L, 0], [offset, H]]
@@ -16,7 +17,9 @@
 //   /analysis/<path>           results of the analyses, rewritten whenever they are recomputed
 //
 // Every time series keeps its own step (int64) and time (float64) datasets, so each can be cut back
-// on its own when a run resumes from a checkpoint.
+// on its own when a run resumes from a checkpoint. Each `time` dataset, each `value` dataset with a
+// physical dimension and `diameter` carry an H5MD `unit` attribute (RunUnits); dimensionless values
+// (strain, packing fraction, ...) carry none, as the H5MD units module prescribes.
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -34,6 +37,16 @@ namespace shearcell::io {
 /// Attributes attached to an /analysis dataset (units, fit ranges, descriptions).
 using AnalysisAttributes = std::map<std::string, std::variant<std::string, double>>;
 
+/// The H5MD unit strings of a run file (https://www.nongnu.org/h5md/modules/units.html): unit
+/// factors separated by spaces, a numeric factor first if any ("d", "0.5 d t_i-1"). An empty string
+/// writes no attribute.
+struct RunUnits {
+  std::string system;  ///< /h5md/modules/units@system: what the unit symbols stand for
+  std::string length, time, velocity, angular_velocity;
+  /// Unit of each observable's values by observable name; a name not listed is dimensionless.
+  std::map<std::string, std::string, std::less<>> observables;
+};
+
 /// Names of the particle time series in row_counts() and truncate().
 inline constexpr std::string_view kEdgesSeries = "particles/grains/box/edges";
 inline constexpr std::string_view kPositionSeries = "particles/grains/position";
@@ -42,15 +55,17 @@ inline constexpr std::string_view kAngularVelocitySeries = "particles/grains/ang
 
 class H5mdWriter {
  public:
-  /// Creates (truncating) a run file for `grain_count` grains. Throws RunError.
+  /// Creates (truncating) a run file for `grain_count` grains; every dataset with a unit in
+  /// `units` gets its `unit` attribute. Throws RunError.
   static H5mdWriter create(const std::filesystem::path& path, std::int64_t grain_count,
                            std::span<const double> diameters_by_id,
-                           std::string_view creator_version);
+                           std::string_view creator_version, RunUnits units = {});
 
-  /// Reopens an earlier run's file to continue it. Throws InputError when the file is missing,
-  /// foreign, damaged or holds a different number of grains.
+  /// Reopens an earlier run's file to continue it; series created from here on get their units
+  /// from `units`. Throws InputError when the file is missing, foreign, damaged or holds a
+  /// different number of grains.
   static H5mdWriter open_for_append(const std::filesystem::path& path,
-                                    std::int64_t expected_grain_count);
+                                    std::int64_t expected_grain_count, RunUnits units = {});
 
   H5mdWriter(H5mdWriter&&) noexcept = default;
   H5mdWriter& operator=(H5mdWriter&&) noexcept = default;
@@ -109,7 +124,9 @@ class H5mdWriter {
     std::int64_t rows = 0;
   };
 
-  H5mdWriter(std::filesystem::path path, h5::File file, std::int64_t grain_count);
+  H5mdWriter(std::filesystem::path path, h5::File file, std::int64_t grain_count, RunUnits units);
+  /// The unit of a series' values ("" for a dimensionless one).
+  const std::string& value_unit(std::string_view key) const;
   TimeSeries& create_series(const std::string& key, std::vector<hsize_t> row_shape);
   void load_series(const std::string& key);
   void append_row(TimeSeries& series, std::int64_t step, double time,
@@ -118,6 +135,7 @@ class H5mdWriter {
   std::filesystem::path path_;
   h5::File file_;
   std::int64_t grain_count_ = 0;
+  RunUnits units_;
   std::map<std::string, TimeSeries, std::less<>> series_;
   std::vector<double> interleaved_;  // (N, 2) staging buffer reused by every frame
 };
@@ -169,6 +187,8 @@ class H5mdReader {
 
   bool has_analysis_array(std::string_view path) const;
   H5mdArray read_analysis_array(std::string_view path) const;
+  /// An integer /analysis dataset (vortex labels, snapshot steps), row-major.
+  std::vector<std::int64_t> read_analysis_integers(std::string_view path) const;
 
   /// Summary line plus every group, dataset (type and shape) and attribute of the file.
   std::string describe() const;

@@ -304,6 +304,9 @@ std::vector<std::string> read_strings(const Attribute& attribute, Node node,
   if (H5Tis_variable_str(stored.id()) > 0) {
     Datatype memory(H5Tcopy(H5T_C_S1));
     check(H5Tset_size(memory.id(), H5T_VARIABLE), -1, "cannot size", "string type");
+    // HDF5 converts no string between character sets: read in the stored one (h5py writes UTF-8).
+    check(H5Tset_cset(memory.id(), H5Tget_cset(stored.id())), -1, "cannot set",
+          "string character set");
     std::vector<char*> pointers(count, nullptr);
     check(H5Aread(attribute.id(), memory.id(), pointers.data()), node.id(), "cannot read attribute",
           name);
@@ -751,6 +754,18 @@ void write_attribute(Node node, std::string_view name, std::span<const std::int6
 void write_attribute(Node node, std::string_view name, std::span<const std::string> values) {
   const std::vector<std::string_view> views(values.begin(), values.end());
   write_string_attribute(node, name, views, false);
+}
+
+void write_variable_length_attribute(Node node, std::string_view name, std::string_view value) {
+  Datatype type(H5Tcopy(H5T_C_S1));
+  check(H5Tset_size(type.id(), H5T_VARIABLE), -1, "cannot size", "string type");
+  check(H5Tset_cset(type.id(), H5T_CSET_UTF8), -1, "cannot set", "string character set");
+  Dataspace space(H5Screate(H5S_SCALAR));
+  check_id(space.id(), node.id(), "cannot create dataspace for attribute", name);
+  Attribute attribute = create_attribute(node, name, type.id(), space.id());
+  const std::string text(value);
+  const char* pointer = text.c_str();
+  check(H5Awrite(attribute.id(), type.id(), &pointer), node.id(), "cannot write attribute", name);
 }
 
 double read_double_attribute(Node node, std::string_view name) {

@@ -217,6 +217,9 @@ void write_attribute(Node node, std::string_view name, std::string_view value);
 void write_attribute(Node node, std::string_view name, std::span<const double> values);
 void write_attribute(Node node, std::string_view name, std::span<const std::int64_t> values);
 void write_attribute(Node node, std::string_view name, std::span<const std::string> values);
+/// A scalar variable-length UTF-8 string: what h5py writes for a Python str and hands back as
+/// one (it returns fixed-length strings as bytes), for readers that compare attributes to str.
+void write_variable_length_attribute(Node node, std::string_view name, std::string_view value);
 
 // Scalar readers also accept a one-element array; all throw RunError when missing or mistyped.
 double read_double_attribute(Node node, std::string_view name);
