@@ -277,6 +277,9 @@ TEST(Export, XyzAndH5md3dHoldTheRunFilesFrames) {
   EXPECT_EQ(unit_of(run_file, "observables/strain/time"), "t_i");
   EXPECT_EQ(unit_of(run_file, "observables/strain/value"), "");  // dimensionless
   EXPECT_EQ(unit_of(run_file, "observables/packing_fraction/value"), "");
+  EXPECT_EQ(unit_of(run_file, "analysis/msd/lag_time"), "t_i");
+  EXPECT_EQ(unit_of(run_file, "analysis/msd/value"), "d2");
+  EXPECT_EQ(unit_of(run_file, "analysis/pair_correlation/r"), "d");
 }
 
 TEST(Export, UnitStringsCarryTheConfigsScale) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "src/engine/run_file_units.h"
 #include "src/engine/snapshot_schedule.h"
 #include "src/engine/thread_team.h"
 
@@ -136,10 +137,11 @@ void write_msd_arrays(const MsdResult& msd, const UserUnits& units, io::H5mdWrit
     value[k] = msd.msd[k] * units.length * units.length;
   }
   writer.write_analysis_array("msd/lag_time", lag, {lag.size()},
-                              {{"unit", std::string("user time (t_i = d sqrt(rho/P) inside)")}});
+                              {{"unit", unit_string(units, 0, 1, 0)}});
   writer.write_analysis_array(
       "msd/value", value, {value.size()},
-      {{"definition", std::string("<(dy - <dy>)^2> over grains and time origins, own y motion, "
+      {{"unit", unit_string(units, 2, 0, 0)},
+       {"definition", std::string("<(dy - <dy>)^2> over grains and time origins, own y motion, "
                                   "centre-of-mass displacement removed")},
        {"diffusivity_t_i_over_d2", msd.diffusivity},
        {"fit", std::string("least squares msd = 2 D t + c over t gamma_dot > fit_from")}});
@@ -157,7 +159,9 @@ void write_vortex_arrays(const VortexAnalysis& vortices, const PairCorrelationRe
       {"vortex_size_over_d", g.vortex_size},
       {"definition", std::string("g(r): probability that two grains at distance r are in "
                                  "the same vortex; l = sum (r + d) g / sum g")}};
-  writer.write_analysis_array("pair_correlation/r", r, {r.size()}, a);
+  io::AnalysisAttributes r_attributes = a;
+  r_attributes["unit"] = unit_string(units, 1, 0, 0);
+  writer.write_analysis_array("pair_correlation/r", r, {r.size()}, r_attributes);
   writer.write_analysis_array("pair_correlation/g", g.g, {g.g.size()}, a);
   writer.write_analysis_array("pair_correlation/all_pairs", all, {all.size()});
   writer.write_analysis_array("pair_correlation/same_vortex_pairs", same, {same.size()});

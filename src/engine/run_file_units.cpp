@@ -6,10 +6,8 @@
 #include "src/core/shortest_text.h"
 
 namespace shearcell {
-namespace {
 
-// The unit of a quantity of dimension d^length t_i^time P^stress written in the config's units:
-// a value v in those units is v L^-length T^-time S^-stress in the scene's scales.
+// A value v in the config's units is v L^-length T^-time S^-stress in the scene's scales.
 std::string unit_string(const UserUnits& u, int length, int time, int stress) {
   const double factor =
       std::pow(u.length, -length) * std::pow(u.time, -time) * std::pow(u.stress, -stress);
@@ -25,8 +23,6 @@ std::string unit_string(const UserUnits& u, int length, int time, int stress) {
   add("P", stress);
   return text;
 }
-
-}  // namespace
 
 io::RunUnits run_file_units(const UserUnits& u) {
   io::RunUnits units;

@@ -4,10 +4,16 @@
 // of /h5md/modules/units@system: d the mean diameter, t_i = d sqrt(rho / P) the inertial time, P
 // the imposed normal stress. With the defaults (diameter, density and pressure 1) the two
 // coincide and a length's unit is "d"; otherwise a leading factor converts ("0.5 d" when d = 2).
+#include <string>
+
 #include "src/engine/scene.h"
 #include "src/io/h5md_writer.h"
 
 namespace shearcell {
+
+/// The unit string of a quantity of dimension d^length t_i^time P^stress held in the config's
+/// units ("d2" for an MSD with the defaults).
+std::string unit_string(const UserUnits& units, int length, int time, int stress);
 
 io::RunUnits run_file_units(const UserUnits& units);
 
