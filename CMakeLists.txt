@@ -87,6 +87,12 @@ if(SHEARCELL_WITH_CGAL)
   endif()
 endif()
 
+# The Python package's extension module (python/), optional: skipped without pybind11.
+option(SHEARCELL_BUILD_PYTHON "Build the Python module shearcell._core (needs pybind11)" ON)
+if(SHEARCELL_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+
 if(SHEARCELL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -7,6 +7,7 @@ packages=(
   libhdf5-dev hdf5-tools libtomlplusplus-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev libcgal-dev libgmp-dev libmpfr-dev
   python3-matplotlib python3-h5py python3-numpy nlohmann-json3-dev python3-pytest
+  pybind11-dev python3-pybind11  # the Python package's compiled analyses (python/)
 )
 for option in "$@"; do
   case "$option" in

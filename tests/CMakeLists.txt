@@ -54,3 +54,17 @@ if(SHEARCELL_PYTHON)
   set_tests_properties(workflow.pytest PROPERTIES LABELS default TIMEOUT 900
                        ENVIRONMENT "SHEARCELL=$<TARGET_FILE:shearcell>")
 endif()
+
+# The Python package (python/): load() and the bindings shearcell._core against the engine, by
+# pytest against the built engine and module (the binding tests skip when pybind11 was not found).
+if(SHEARCELL_PYTHON)
+  add_test(NAME python.pytest
+           COMMAND ${SHEARCELL_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set(SHEARCELL_PYTHONPATH ${PROJECT_SOURCE_DIR}/python)
+  if(SHEARCELL_PYTHON_MODULE_DIR)
+    string(APPEND SHEARCELL_PYTHONPATH ":${SHEARCELL_PYTHON_MODULE_DIR}")
+  endif()
+  set_tests_properties(python.pytest PROPERTIES LABELS default TIMEOUT 600
+                       ENVIRONMENT "SHEARCELL=$<TARGET_FILE:shearcell>;PYTHONPATH=${SHEARCELL_PYTHONPATH}")
+endif()
