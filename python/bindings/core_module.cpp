@@ -167,16 +167,16 @@ class PairCorrelationBinding {
     wrap_points(box, x_, y_, unused_vx);
     offsets_.assign(vortex_offsets.data(), vortex_offsets.data() + vortex_offsets.size());
     grains_.assign(vortex_grains.data(), vortex_grains.data() + vortex_grains.size());
-    if (!offsets_.empty() && (offsets_.front() != 0 ||
-                              offsets_.back() != static_cast<std::int32_t>(grains_.size())))
+    if (!offsets_.empty() &&
+        (offsets_.front() != 0 || offsets_.back() != static_cast<std::int32_t>(grains_.size())))
       throw std::invalid_argument("vortex_offsets: must start at 0 and end at len(vortex_grains)");
     for (std::size_t v = 1; v < offsets_.size(); ++v)
       if (offsets_[v] < offsets_[v - 1])
         throw std::invalid_argument("vortex_offsets: must not decrease");
     for (const std::int32_t g : grains_)
       if (g < 0 || static_cast<std::size_t>(g) >= x_.size())
-        throw std::invalid_argument("vortex_grains: grain " + std::to_string(g) +
-                                    " outside 0.." + std::to_string(x_.size() - 1));
+        throw std::invalid_argument("vortex_grains: grain " + std::to_string(g) + " outside 0.." +
+                                    std::to_string(x_.size() - 1));
     accumulator_.add_snapshot(x_, y_, box, VortexSets{offsets_, grains_});
   }
 
@@ -204,8 +204,9 @@ class PairCorrelationBinding {
 };
 
 py::dict mean_square_displacement(const RealArray& displacement_y, double sample_interval,
-                                  double window_length, double shear_rate, double fit_from, std::int64_t max_origins,
-                                  std::int64_t lags_per_decade, std::int64_t blocks) {
+                                  double window_length, double shear_rate, double fit_from,
+                                  std::int64_t max_origins, std::int64_t lags_per_decade,
+                                  std::int64_t blocks) {
   if (displacement_y.ndim() != 2 || displacement_y.shape(0) < 2)
     throw std::invalid_argument(
         "displacement_y: expected shape (T, N) with T >= 2 samples (rows) of N grains");
@@ -248,7 +249,8 @@ py::dict mean_square_displacement(const RealArray& displacement_y, double sample
 
 PYBIND11_MODULE(_core, m) {
   using namespace shearcell;
-  m.doc() = "The shearcell engine's analyses (Delaunay, vortices, g(r), MSD); see shearcell.analysis";
+  m.doc() =
+      "The shearcell engine's analyses (Delaunay, vortices, g(r), MSD); see shearcell.analysis";
   py::register_exception<std::invalid_argument>(m, "InputError", PyExc_ValueError);
 
   m.def("periodic_delaunay", &periodic_delaunay, py::arg("points"), py::arg("length"),
@@ -257,15 +259,18 @@ PYBIND11_MODULE(_core, m) {
         py::arg("radii"), py::arg("length"), py::arg("height"), py::arg("offset"),
         py::arg("shear_rate"), py::arg("jamming_threshold"));
   m.def("mean_square_displacement", &mean_square_displacement, py::arg("displacement_y"),
-        py::arg("sample_interval"), py::arg("window_length"), py::arg("shear_rate"), py::arg("fit_from"),
-        py::arg("max_origins"), py::arg("lags_per_decade"), py::arg("blocks"));
-  m.def("vortex_size", [](const RealArray& r, const RealArray& g, double self_g) {
-    if (r.ndim() != 1 || g.ndim() != 1 || r.shape(0) != g.shape(0))
-      throw std::invalid_argument("vortex_size: r and g must be 1-D of equal length");
-    return PairCorrelationAccumulator::vortex_size(
-        std::span<const double>(r.data(), static_cast<std::size_t>(r.shape(0))),
-        std::span<const double>(g.data(), static_cast<std::size_t>(g.shape(0))), self_g);
-  }, py::arg("r"), py::arg("g"), py::arg("self_g"));
+        py::arg("sample_interval"), py::arg("window_length"), py::arg("shear_rate"),
+        py::arg("fit_from"), py::arg("max_origins"), py::arg("lags_per_decade"), py::arg("blocks"));
+  m.def(
+      "vortex_size",
+      [](const RealArray& r, const RealArray& g, double self_g) {
+        if (r.ndim() != 1 || g.ndim() != 1 || r.shape(0) != g.shape(0))
+          throw std::invalid_argument("vortex_size: r and g must be 1-D of equal length");
+        return PairCorrelationAccumulator::vortex_size(
+            std::span<const double>(r.data(), static_cast<std::size_t>(r.shape(0))),
+            std::span<const double>(g.data(), static_cast<std::size_t>(g.shape(0))), self_g);
+      },
+      py::arg("r"), py::arg("g"), py::arg("self_g"));
 
   py::class_<PairCorrelationBinding>(m, "PairCorrelation")
       .def(py::init([](double r_max, double bin_width, bool self_pairs, const std::string& weight,
