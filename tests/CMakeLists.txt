@@ -59,7 +59,7 @@ endif()
 # pytest against the built engine and module (the binding tests skip when pybind11 was not found).
 if(SHEARCELL_PYTHON)
   add_test(NAME python.pytest
-           COMMAND ${SHEARCELL_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests
+           COMMAND ${SHEARCELL_PYTHON} -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set(SHEARCELL_PYTHONPATH ${PROJECT_SOURCE_DIR}/python)
   if(SHEARCELL_PYTHON_MODULE_DIR)

@@ -32,10 +32,9 @@ def test_vortex_labels_equal_the_engines_on_every_snapshot(core, quick_run):
 def test_jamming_threshold_option_equals_the_engines(core, reanalysed, threshold):
     run = shearcell.load(reanalysed(f"analysis.jamming_threshold={threshold}"))
     assert run.summary["vortex_jamming_threshold"] == threshold
-    default = shearcell.load(run.directory)
     changed = 0
     for s, engine_labels in enumerate(run.vortices.labels):
-        inputs = snapshot_inputs(default, s)
+        inputs = snapshot_inputs(run, s)
         labels = shearcell.vortices(*inputs, jamming_threshold=threshold)
         assert np.array_equal(labels, engine_labels), f"snapshot {s}"
         changed += not np.array_equal(labels, shearcell.vortices(*inputs))

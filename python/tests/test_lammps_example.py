@@ -48,3 +48,19 @@ def test_example_finds_vortices_in_the_lammps_run(core, dump):
     assert np.all(counts > 0) and np.all((fractions > 0) & (fractions < 1))
     size = float(re.search(r"vortex size l = ([0-9.]+)", r.stdout).group(1))
     assert 1.0 < size < 8.0  # between one diameter and half the cell
+
+
+def test_lammps_box_reads_as_a_lees_edwards_cell(core, dump):
+    # Pairs across the y boundary move as slowly as the bulk's only when the image velocity
+    # gamma_dot H is the run's (0.1 ly, with the sign of the tilt rate): any other shear rate makes
+    # them faster, so the mean edge velocity (the jamming threshold) is lowest at the true one.
+    import shearcell
+    for f in list(lammps_vortices.read_dump(dump))[1:]:
+        def threshold(rate):
+            return shearcell.find_vortices(f.positions, f.velocities, f.radii, f.box, f.offset,
+                                           rate).threshold
+        assert threshold(0.1) < min(threshold(0.0), threshold(-0.1), threshold(0.2))
+    # The triclinic tilt is the offset: another offset gives another triangulation.
+    right = shearcell.periodic_delaunay(f.positions, f.box, f.offset)
+    shifted = shearcell.periodic_delaunay(f.positions, f.box, f.offset + 0.3 * f.box[0])
+    assert {tuple(sorted(t)) for t in right.triangles} != {tuple(sorted(t)) for t in shifted.triangles}
