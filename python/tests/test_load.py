@@ -109,3 +109,46 @@ def test_strings_are_str(quick_run):
 def test_load_refuses_a_directory_without_a_run(tmp_path):
     with pytest.raises(FileNotFoundError, match="holds no run"):
         shearcell.load(tmp_path)
+
+
+def test_load_a_run_without_frames_or_vortices(tmp_path):
+    from conftest import QUICK_RUN_SETTINGS, ROOT, run_engine
+    out = tmp_path / "run"
+    settings = [s for s in QUICK_RUN_SETTINGS if not s.startswith("output.frame_interval")]
+    settings += ["output.frame_interval=0", "analysis.vortices=false"]
+    r = run_engine("run", str(ROOT / "configs" / "quick.toml"), "--out", str(out), "--quiet",
+                   *[a for s in settings for a in ("--set", s)])
+    assert r.returncode == 0, r.stderr
+    run = shearcell.load(out)
+    assert run.frames is None and run.vortices is None and run.pair_correlation_g is None
+    assert run.msd is not None and len(run.msd) == len(run.msd_lag_time)
+    assert run.observables.measured().any()
+    with pytest.raises(ValueError, match="no vortex labels"):
+        run.frame_of_snapshot(0)
+
+
+def test_import_and_load_work_without_the_extension(quick_run, tmp_path):
+    # A copy of the package away from the tree and its build: no _core anywhere.
+    import shutil
+    import subprocess
+    import sys
+    from conftest import ROOT
+    shutil.copytree(ROOT / "python" / "shearcell", tmp_path / "shearcell",
+                    ignore=shutil.ignore_patterns("_core*", "__pycache__"))
+    script = (
+        "import pathlib, sys\n"  # an installed shearcell (a venv's) would lend its _core
+        "sys.path = [p for p in sys.path if not any(pathlib.Path(p or '.').glob('shearcell/_core*'))]\n"
+        "import shearcell, numpy as np\n"
+        f"run = shearcell.load({str(quick_run)!r})\n"
+        "print(run.summary['grains'], run.frames.positions.shape[1])\n"
+        "try:\n"
+        "    shearcell.periodic_delaunay(np.random.rand(10, 2), (1, 1))\n"
+        "except shearcell.ExtensionMissing as missing:\n"
+        "    print('missing:', missing)\n")
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                       cwd=tmp_path, env={"PYTHONPATH": str(tmp_path), "PATH": "/usr/bin:/bin"})
+    assert r.returncode == 0, r.stderr
+    grains, in_frames = r.stdout.splitlines()[0].split()
+    assert grains == in_frames
+    assert "missing: shearcell._core (the compiled analyses) is not built" in r.stdout
+    assert "--target shearcell_python_core" in r.stdout
