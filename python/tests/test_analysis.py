@@ -169,3 +169,27 @@ def test_bad_options_name_the_option(core):
         shearcell.pair_correlation([(points, (5, 5), 0.0, [])], pair_weight="mass")
     with pytest.raises(ValueError, match="points: expected shape"):
         shearcell.periodic_delaunay(points[:, 0], (5, 5))
+
+
+@pytest.mark.parametrize("weight,distance", [("count", "centres"), ("probability", "contact")])
+def test_pair_options_give_the_engines_readings(core, quick_run, tmp_path, weight, distance):
+    import json
+    from conftest import run_engine
+    summary_path = tmp_path / "reading.json"
+    r = run_engine("analyze", str(quick_run), "--quiet", "--summary", str(summary_path),
+                   "--set", f"analysis.pair_weight={weight}",
+                   "--set", f"analysis.pair_distance={distance}")
+    assert r.returncode == 0, r.stderr
+    engine = json.loads(summary_path.read_text())
+    run = shearcell.load(quick_run)
+    snapshots = []
+    for s in range(len(run.vortices.labels)):
+        positions, velocities, radii, box, offset, rate = snapshot_inputs(run, s)
+        snapshots.append((positions, box, offset,
+                          shearcell.find_vortices(positions, velocities, radii, box, offset, rate)))
+    g = shearcell.pair_correlation(snapshots, r_max=0.49 * min(run.frames.box[0]),
+                                   expected_snapshots=run.config["analysis"]["snapshots"],
+                                   pair_weight=weight, pair_distance=distance)
+    assert g.vortex_size == engine["vortex_size"]
+    assert np.array_equal([g.vortex_size_err], [engine["vortex_size_err"]], equal_nan=True)
+    assert g.vortex_size != run.summary["vortex_size"]  # the reading changes l
