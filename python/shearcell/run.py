@@ -204,16 +204,23 @@ def _read_frames(h5, observables: Observables | None) -> Frames | None:
                   id=grains["id"][()])
 
 
-def load(directory) -> Run:
+def load(directory, offline: bool = False) -> Run:
     """Reads the run in ``directory`` (summary.json, config.toml, run.h5; each optional but run.h5
-    or summary.json must be there). Strings come out as str."""
+    or summary.json must be there). Strings come out as str. With ``offline=True`` the analysis
+    results are those ``shearcell analyze DIR`` wrote beside the run's own: the summary is
+    summary.json updated with analysis.json, the arrays come from ``/analysis/offline``."""
     directory = Path(directory)
     summary_path, config_path, h5_path = (directory / n for n in ("summary.json", "config.toml", "run.h5"))
+    offline_path = directory / "analysis.json"
+    if offline and not offline_path.is_file():
+        raise FileNotFoundError(f"load: {directory} holds no analysis.json (run `shearcell analyze` on it)")
     if not directory.is_dir():
         raise FileNotFoundError(f"load: {directory} is not a directory")
     if not summary_path.is_file() and not h5_path.is_file():
         raise FileNotFoundError(f"load: {directory} holds no run (neither summary.json nor run.h5)")
     summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
+    if offline:
+        summary.update(json.loads(offline_path.read_text()))
     config = tomllib.loads(config_path.read_text()) if config_path.is_file() else {}
     run = Run(directory=directory, summary=summary, config=config, units=_units(config),
               observables=None, frames=None)
@@ -222,7 +229,7 @@ def load(directory) -> Run:
     with h5py.File(h5_path, "r") as h5:
         run.observables = _read_observables(h5)
         run.frames = _read_frames(h5, run.observables)
-        analysis = h5.get("analysis")
+        analysis = h5.get("analysis/offline" if offline else "analysis")
         if analysis is None:
             return run
 

@@ -30,7 +30,7 @@ def test_vortex_labels_equal_the_engines_on_every_snapshot(core, quick_run):
 
 @pytest.mark.parametrize("threshold", ["touching"])
 def test_jamming_threshold_option_equals_the_engines(core, reanalysed, threshold):
-    run = shearcell.load(reanalysed(f"analysis.jamming_threshold={threshold}"))
+    run = shearcell.load(reanalysed(f"analysis.jamming_threshold={threshold}"), offline=True)
     assert run.summary["vortex_jamming_threshold"] == threshold
     changed = 0
     for s, engine_labels in enumerate(run.vortices.labels):
@@ -58,7 +58,7 @@ def test_pair_correlation_over_the_snapshots_gives_the_engines_vortex_size(core,
 
 
 def test_msd_of_the_frames_equals_the_engines_offline_msd(core, reanalysed):
-    run = shearcell.load(reanalysed("analysis.vortices=false"))
+    run = shearcell.load(reanalysed("analysis.vortices=false"), offline=True)
     assert run.summary["analysis_source"].endswith("MSD")
     s = run.summary
     interval = run.config["output"]["frame_interval"] / s["shear_rate"]
