@@ -3,7 +3,10 @@ project(shearcell VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
-set(CMAKE_CXX_EXTENSIONS OFF)  # ISO mode: GCC then defaults to -ffp-contract=off
+# ISO C++ without GNU extensions. Contraction is not switched off by it (g++ 12 fuses a*b+c into an
+# FMA at -O3 -march=native): the engine's bits are those of the host ISA, and only the exact predicates,
+# below, are compiled with -ffp-contract=off.
+set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(SHEARCELL_PORTABLE "Build for baseline x86-64 (SSE2) instead of the host's SIMD level" OFF)

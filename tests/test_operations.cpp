@@ -221,6 +221,39 @@ TEST(Operations, ProgressMeterPrintsEveryTwoWallClockSeconds) {
   EXPECT_DOUBLE_EQ(progress.measure_wall_seconds(), 3.0);
 }
 
+TEST(Operations, ProgressMeterNamesEachPhasesTargetAndTheWholeRunsEta) {
+  EXPECT_EQ(format_duration(0.2), "1s");
+  EXPECT_EQ(format_duration(59.01), "1m00s");
+  EXPECT_EQ(format_duration(125), "2m05s");
+  EXPECT_EQ(format_duration(3720), "1h02m00s");
+  EXPECT_EQ(format_duration(NAN), "-");
+  RunContext run = tiny_run();  // steady_strain 0.3 fixed, measure_strain 0.6
+  PhaseControl phases;
+  phases.start_prepare(run);
+  const ProgressMeter progress;
+  // A rate of one strain per second: dt gamma_dot strain per step, N grains.
+  const double rate =
+      static_cast<double>(run.sim.grains.size()) / (run.sim.parameters().dt * run.scene.shear_rate);
+  std::string line = progress.line(run, phases, rate);
+  EXPECT_NE(line.find("[prepare] t = "), std::string::npos) << line;
+  EXPECT_NE(line.find("ETA run: this phase, then 1s"), std::string::npos) << line;  // 0.9 strain
+  run.sim.filtered_pressure = 1.0;
+  run.sim.time = 10.0;
+  ASSERT_EQ(phases.after_step(run), PhaseControl::Event::None);
+  run.sim.time = 16.0;
+  ASSERT_EQ(phases.after_step(run), PhaseControl::Event::ShearStarted);
+  run.sim.strain = 0.1;
+  line = progress.line(run, phases, rate / 10);  // 0.8 strain left at 0.1 strain/s
+  EXPECT_NE(line.find("[steady] strain 0.100 / 0.3 (fixed)"), std::string::npos) << line;
+  EXPECT_NE(line.find("ETA run 8s"), std::string::npos) << line;
+  run.sim.strain = 0.3;
+  ASSERT_EQ(phases.after_step(run), PhaseControl::Event::MeasureStarted);
+  run.sim.strain = 0.5;
+  line = progress.line(run, phases, rate / 10);
+  EXPECT_NE(line.find("[measure] window strain 0.200 / 0.6"), std::string::npos) << line;
+  EXPECT_NE(line.find("ETA run 4s"), std::string::npos) << line;
+}
+
 TEST(Operations, CheckpointOperationWritesEveryCheckpointMinutes) {
   const RunContext run = tiny_run();
   CheckpointOperation checkpoint(run.options.out_dir / "checkpoint.h5", to_toml(run.scene.config),

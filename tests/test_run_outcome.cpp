@@ -187,6 +187,16 @@ TEST(RunOutcome, WarningsReachSummaryAndStderrAndStrictExitsThree) {
   EXPECT_TRUE(warnings_of(clean.summary).empty()) << warnings_of(clean.summary)[0];
 }
 
+TEST(RunOutcome, AnInertialNumberTheServoCannotHoldWarns) {
+  const auto dir = fresh_directory("outcome-inertial");
+  const testing::RemoveOnExit cleanup(dir);
+  const Ran r = run_scene_with(dir, "a", "--quiet --set flow.inertial_number=10");
+  ASSERT_EQ(r.result.status, 0) << r.result.err;
+  const auto w = warnings_of(r.summary);
+  EXPECT_TRUE(any_contains(w, "mean sigma_yy / P = ")) << r.result.err;
+  EXPECT_TRUE(any_contains(w, "off the target flow.inertial_number = 10")) << r.result.err;
+}
+
 TEST(RunOutcome, SteadyDetectedOnlyWhenDetected) {
   const auto dir = fresh_directory("outcome-steady");
   const testing::RemoveOnExit cleanup(dir);

@@ -6,10 +6,6 @@
 #include <string>
 
 namespace shearcell {
-namespace {
-
-/// A duration for a human: rounded up to whole seconds (a second left shows as 1s, not 0), with
-/// the larger units only when they are non-zero.
 std::string format_duration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return std::string("-");
   const auto total = static_cast<long long>(std::ceil(seconds));
@@ -23,8 +19,6 @@ std::string format_duration(double seconds) {
     std::snprintf(b, sizeof b, "%llds", sec);
   return std::string(b);
 }
-
-}  // namespace
 
 std::string ProgressMeter::line(const RunContext& run, const PhaseControl& phases,
                                 double particle_steps_per_second) const {

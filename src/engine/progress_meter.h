@@ -17,6 +17,10 @@
 
 namespace shearcell {
 
+/// A duration for a human: rounded up to whole seconds (a second left shows as 1s, not 0s), with
+/// the larger units only when they are non-zero ("2m05s", "1h02m00s"); "-" when not finite.
+std::string format_duration(double seconds);
+
 class ProgressMeter {
  public:
   static constexpr double kProgressSeconds = 2.0;
