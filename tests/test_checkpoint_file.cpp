@@ -157,7 +157,38 @@ TEST_F(CheckpointFileTest, RefusesAForeignHdf5File) {
     const h5::File file = h5::open_file(newer, h5::Access::kReadWrite);
     h5::write_attribute(file, "format_version", std::int64_t{2});
   }
+  // Changed behind the envelope's back: refused by the whole-file checksum, before HDF5 reads it.
+  const std::string changed = message_of_reading(newer);
+  EXPECT_NE(changed.find("corrupted checkpoint (grown"), std::string::npos) << changed;
+  // Without an envelope (its signature blanked) the content checks run: the version is named.
+  {
+    std::fstream f(newer, std::ios::binary | std::ios::in | std::ios::out);
+    f.write(std::string(32, '\0').data(), 32);
+  }
   EXPECT_NE(message_of_reading(newer).find("format version 2"), std::string::npos);
+}
+
+TEST_F(CheckpointFileTest, AnyDamagedOrTruncatedByteIsRefusedBeforeHdf5ParsesTheFile) {
+  const std::filesystem::path path = temp_path("checkpoint.h5");
+  write_checkpoint_atomically(path, awkward_data());
+  std::string bytes;
+  {
+    std::ifstream f(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  }
+  ASSERT_GT(bytes.size(), 1024u);
+  for (const std::size_t at :
+       {std::size_t{600}, bytes.size() / 2, bytes.size() * 3 / 4, bytes.size() - 1}) {
+    std::string damaged = bytes;
+    damaged[at] ^= 0x5a;
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << damaged;
+    const std::string message = message_of_reading(path);
+    EXPECT_NE(message.find("file checksum mismatch"), std::string::npos) << at << ": " << message;
+  }
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes.substr(0, bytes.size() - 100);
+  EXPECT_NE(message_of_reading(path).find("truncated"), std::string::npos);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  EXPECT_NO_THROW(read_checkpoint(path));
 }
 
 TEST_F(CheckpointFileTest, RefusesTextAndMissingFiles) {

@@ -1,8 +1,12 @@
 #include "src/io/checkpoint_file.h"
 
+#include <hdf5.h>
+
 #include <array>
 #include <bit>
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <string_view>
 #include <system_error>
 
@@ -46,6 +50,67 @@ class Fnv1a64 {
  private:
   std::uint64_t state_ = 0xcbf29ce484222325ULL;
 };
+
+// The envelope: the file's first kEnvelopeBytes are an HDF5 user block, which HDF5 reserves and
+// never parses. It holds kEnvelopeSignature, the length of the HDF5 part after it and that part's
+// FNV-1a hash, so a truncated or damaged file is refused before libhdf5 reads a byte of it (libhdf5
+// does not survive every damaged file: a flipped byte in a link heap frees an invalid pointer).
+constexpr std::size_t kEnvelopeBytes = 512;  // the smallest user block HDF5 allows
+constexpr std::string_view kEnvelopeSignature = "shearcell checkpoint envelope 1\n";
+
+std::string hex(std::uint64_t value);
+
+std::string envelope_text(std::uint64_t hdf5_bytes, std::uint64_t digest) {
+  std::string text = std::string(kEnvelopeSignature) + "bytes " + std::to_string(hdf5_bytes) +
+                     "\nfnv1a64 " + hex(digest) + "\n";
+  text.resize(kEnvelopeBytes, '\0');
+  return text;
+}
+
+std::string read_file_bytes(const std::filesystem::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+}
+
+/// Fills in the envelope of a closed checkpoint file written with its user block.
+void seal_envelope(const std::filesystem::path& path) {
+  const std::string bytes = read_file_bytes(path);
+  if (bytes.size() < kEnvelopeBytes) throw RunError("'" + path.string() + "': no user block");
+  Fnv1a64 hash;
+  hash.bytes(bytes.data() + kEnvelopeBytes, bytes.size() - kEnvelopeBytes);
+  std::fstream file(path, std::ios::binary | std::ios::in | std::ios::out);
+  file.write(envelope_text(bytes.size() - kEnvelopeBytes, hash.digest()).data(), kEnvelopeBytes);
+  file.flush();
+  if (!file) throw RunError("cannot write the envelope of '" + path.string() + "'");
+}
+
+/// Refuses a file whose envelope does not match its bytes; files without an envelope (written
+/// before it existed) pass on to the content checksum.
+void verify_envelope(const std::filesystem::path& path) {
+  const std::string bytes = read_file_bytes(path);
+  if (bytes.compare(0, kEnvelopeSignature.size(), kEnvelopeSignature) != 0) return;
+  const auto corrupted = [&](const std::string& why) {
+    throw InputError("'" + path.string() + "' is a corrupted checkpoint (" + why + ")");
+  };
+  if (bytes.size() < kEnvelopeBytes) corrupted("truncated inside its envelope");
+  const std::string envelope = bytes.substr(0, kEnvelopeBytes);
+  unsigned long long length = 0;
+  char digest[17] = {};
+  if (std::sscanf(envelope.c_str() + kEnvelopeSignature.size(), "bytes %llu\nfnv1a64 %16s", &length,
+                  digest) != 2)
+    corrupted("unreadable envelope");
+  if (length != bytes.size() - kEnvelopeBytes)
+    corrupted(std::string(length > bytes.size() - kEnvelopeBytes ? "truncated" : "grown") + ": " +
+              std::to_string(bytes.size() - kEnvelopeBytes) +
+              " bytes after the envelope, which "
+              "records " +
+              std::to_string(length));
+  Fnv1a64 hash;
+  hash.bytes(bytes.data() + kEnvelopeBytes, bytes.size() - kEnvelopeBytes);
+  if (hex(hash.digest()) != digest)
+    corrupted("file checksum mismatch: stored " + std::string(digest) + ", bytes hash to " +
+              hex(hash.digest()));
+}
 
 std::string hex(std::uint64_t value) {
   char buffer[17];
@@ -150,10 +215,19 @@ void write_checkpoint_atomically(const std::filesystem::path& path, const Checkp
   check_names(path, "text", data.texts);
   const std::filesystem::path temporary = temporary_path_for(path);
   try {
-    h5::File file = h5::create_file(temporary);
-    write_contents(file, data);
-    h5::flush(file);
-    file.close();
+    {
+      const hid_t creation = H5Pcreate(H5P_FILE_CREATE);
+      if (creation < 0 || H5Pset_userblock(creation, kEnvelopeBytes) < 0)
+        throw RunError("cannot set the user block of '" + temporary.string() + "'");
+      const hid_t id = H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, creation, H5P_DEFAULT);
+      H5Pclose(creation);
+      if (id < 0) throw RunError("cannot create '" + temporary.string() + "'");
+      h5::File file(id);
+      write_contents(file, data);
+      h5::flush(file);
+      file.close();
+    }
+    seal_envelope(temporary);
   } catch (...) {
     std::error_code ignored;
     std::filesystem::remove(temporary, ignored);
@@ -170,6 +244,7 @@ CheckpointData read_checkpoint(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(path, error)) {
     throw InputError("cannot read checkpoint '" + path.string() + "': it is a directory");
   }
+  verify_envelope(path);
   if (!h5::is_hdf5_file(path)) {
     throw InputError("'" + path.string() + "' is not a checkpoint (not an HDF5 file)");
   }
