@@ -100,6 +100,44 @@ void Delaunay2D::triangulate(std::span<const double> x, std::span<const double> 
 const PeriodicTriangulation& PeriodicDelaunay::triangulate(std::span<const double> x,
                                                            std::span<const double> y,
                                                            const LeesEdwardsBox& box) {
+  load_grains(x, y, box);
+  triangulate_loaded(box);
+  repair_.invalidate();
+  result_from_repair_ = false;
+  return result_;
+}
+
+bool PeriodicDelaunay::update(std::span<const double> x, std::span<const double> y,
+                              const LeesEdwardsBox& box) {
+  load_grains(x, y, box);
+  result_from_repair_ = true;
+  if (repair_.ready() && repair_.grain_count() == grains_.size() &&
+      repair_.repair(grains_, box, result_)) {
+    return false;
+  }
+  triangulate_loaded(box);
+  const std::span<const std::array<std::int32_t, 3>> extended = extended_triangles_;
+  rebuilt_corners_.resize(extended.size());
+  for (std::size_t t = 0; t < extended.size(); ++t) {
+    for (int k = 0; k < 3; ++k) {
+      const PeriodicImage& image = extended_images_[extended[t][k]];
+      rebuilt_corners_[t][k] = {image.grain, image.i, image.j};
+    }
+  }
+  repair_.reset(rebuilt_corners_, result_.neighbors, grains_, box);
+  return true;
+}
+
+PeriodicImage PeriodicDelaunay::corner(std::size_t t, int k) const {
+  if (result_from_repair_ && repair_.ready()) {
+    const delaunay_detail::FlipRepair::Corner c = repair_.corner(t, k);
+    return {c.grain, c.i, c.j};
+  }
+  return extended_images_[extended_triangles_[t][k]];
+}
+
+void PeriodicDelaunay::load_grains(std::span<const double> x, std::span<const double> y,
+                                   const LeesEdwardsBox& box) {
   if (x.size() != y.size()) {
     throw std::invalid_argument("PeriodicDelaunay: x and y differ in length");
   }
@@ -123,7 +161,11 @@ const PeriodicTriangulation& PeriodicDelaunay::triangulate(std::span<const doubl
     }
     grains_[g] = {x[g], y[g]};
   }
+}
 
+void PeriodicDelaunay::triangulate_loaded(const LeesEdwardsBox& box) {
+  const double length = box.length, height = box.height;
+  const std::size_t grain_count = grains_.size();
   if (!(next_margin_ > 0.0)) {
     next_margin_ = kInitialMarginSpacings * std::sqrt(length * height / grain_count);
   }
@@ -189,7 +231,6 @@ const PeriodicTriangulation& PeriodicDelaunay::triangulate(std::span<const doubl
   extract();
   keep_headroom(extended_points_);
   keep_headroom(extended_keys_);
-  return result_;
 }
 
 void PeriodicDelaunay::build_extended_set(const LeesEdwardsBox& box, double margin) {

@@ -11,6 +11,7 @@
 #include "kernels/lees_edwards.h"
 #include "kernels/predicates.h"
 #include "src/analysis/delaunay_core.h"
+#include "src/analysis/delaunay_repair.h"
 #include "src/analysis/delaunay_spatial_sort.h"
 #include "src/analysis/periodic_triangulation.h"
 
@@ -68,6 +69,18 @@ class PeriodicDelaunay {
   const PeriodicTriangulation& triangulate(std::span<const double> x, std::span<const double> y,
                                            const LeesEdwardsBox& box);
 
+  /// The next frame of a sequence: repairs the last frame's triangulation by edge flips
+  /// (delaunay_repair.h) when it can, else triangulates afresh. The result has the edge set of
+  /// `triangulate` on the same frame, its triangles in another order. Returns whether it fell back
+  /// to triangulating (a first frame, another number of grains, a triangle that would invert).
+  /// The extended-set accessors below describe the last frame that was triangulated afresh.
+  bool update(std::span<const double> x, std::span<const double> y, const LeesEdwardsBox& box);
+  /// Edge flips of the last update (0 when it fell back).
+  std::size_t flips() const { return repair_.flips(); }
+  /// The image of corner k of result().triangles[t]: corner k is that grain + i (L, 0) +
+  /// j (offset, H) of the frame's box, the corner of smallest (grain, j, i) being the real grain.
+  PeriodicImage corner(std::size_t t, int k) const;
+
   const PeriodicTriangulation& result() const { return result_; }
   /// The ghost margin the last frame was triangulated with.
   double margin() const { return margin_used_; }
@@ -84,6 +97,8 @@ class PeriodicDelaunay {
   }
 
  private:
+  void load_grains(std::span<const double> x, std::span<const double> y, const LeesEdwardsBox& box);
+  void triangulate_loaded(const LeesEdwardsBox& box);
   void build_extended_set(const LeesEdwardsBox& box, double margin);
   double classify(const LeesEdwardsBox& box);
   void extract();
@@ -108,6 +123,9 @@ class PeriodicDelaunay {
   Buffer<std::int32_t> unresolved_;          // 3 q + k: edges whose neighbour is not kept
   Buffer<std::array<std::int32_t, 3>> extended_triangles_;
   PeriodicTriangulation result_;
+  delaunay_detail::FlipRepair repair_;
+  std::vector<std::array<delaunay_detail::FlipRepair::Corner, 3>> rebuilt_corners_;
+  bool result_from_repair_ = false;  // whether corner() reads repair_ (else the extended set)
   double coordinate_error_ = 0.0;
   double next_margin_ = 0.0;
   double margin_used_ = 0.0;
