@@ -165,6 +165,29 @@ void FlipRepair::normalize(Triangle& tri) const {
   }
 }
 
+double FlipRepair::prepare(std::int32_t t) {
+  const Triangle& tri = triangles_[t];
+  const Point2 p0 = position({tri.grain[0], tri.i[0], tri.j[0]});
+  const Point2 p1 = position({tri.grain[1], tri.i[1], tri.j[1]});
+  const Point2 apex = position({tri.grain[2], tri.i[2], tri.j[2]});
+  // The operations of TriangulationCore::circle_of.
+  const double bx = p0.x - apex.x, by = p0.y - apex.y;
+  const double cx = p1.x - apex.x, cy = p1.y - apex.y;
+  circles_[t] = {apex, predicates::CircleCoefficients::make(
+                           bx, by, predicates::CircleCoefficients::lift(bx, by), cx, cy,
+                           predicates::CircleCoefficients::lift(cx, cy))};
+  const double ex = std::max({std::abs(bx), std::abs(cx), std::abs(p1.x - p0.x)});
+  const double ey = std::max({std::abs(by), std::abs(cy), std::abs(p1.y - p0.y)});
+  return std::max(ex, ey);
+}
+
+void FlipRepair::widen_bounds(double triangle_extent) {
+  if (triangle_extent <= triangle_extent_) return;
+  triangle_extent_ = triangle_extent;
+  // The computed differences are within a rounding of the exact ones.
+  bounds_ = predicates::static_bounds(2.0 * triangle_extent * (1.0 + 0x1p-50), coordinate_error_);
+}
+
 bool FlipRepair::legal(std::int32_t t, int k) const {
   // Edge b -> c of t = (a, b, c), with d the far vertex of the neighbour, in t's frame.
   const Triangle& tri = triangles_[t];
@@ -177,6 +200,10 @@ bool FlipRepair::legal(std::int32_t t, int k) const {
   const Image vb{tri.grain[b], tri.i[b], tri.j[b]};
   const Image vc{tri.grain[c], tri.i[c], tri.j[c]};
   const Image vd{other.grain[m], other.i[m] + ti, other.j[m] + tj};
+  const Circle& circle = circles_[t];
+  const double value = circle.coefficients.test(circle.apex, position(vd));
+  if (value > bounds_.circle) return false;
+  if (value < -bounds_.circle) return true;
   const int s = incircle(va, vb, vc, vd);
   if (s != 0) return s < 0;
   return tie_break(va, vb, vc, vd) < 0;
@@ -214,6 +241,7 @@ bool FlipRepair::flip(std::int32_t t, int k) {
                    {s8(dj), s8(cj), s8(aj)}};
   normalize(tri);
   normalize(other);
+  widen_bounds(std::max(prepare(t), prepare(u)));
   triangles_[across_bd >> 2].across[across_bd & 3] = 4 * t + 0;
   triangles_[across_ab >> 2].across[across_ab & 3] = 4 * t + 2;
   triangles_[across_ca >> 2].across[across_ca & 3] = 4 * u + 0;
@@ -245,40 +273,54 @@ bool FlipRepair::repair(std::span<const Point2> grains, const LeesEdwardsBox& bo
   const int offset_wrap = static_cast<int>(offset_wraps);
 
   // Each grain's wrap by the engine: the new position is the continuous one + a (L, 0) +
-  // b (offset, H).
+  // b (offset, H). (Any a, b give a sound test below; these make it pass.)
   const std::size_t grain_count = grains.size();
+  const double inverse_length = 1.0 / length, inverse_height = 1.0 / height;
   bool any_wrap = offset_wrap != 0;
   for (std::size_t g = 0; g < grain_count; ++g) {
-    const double b = nearest_integer((grains[g].y - previous_[g].y) / height);
-    const double a = nearest_integer((grains[g].x - b * box.offset - previous_[g].x) / length);
+    const double b = nearest_integer((grains[g].y - previous_[g].y) * inverse_height);
+    const double a =
+        nearest_integer((grains[g].x - b * box.offset - previous_[g].x) * inverse_length);
     if (!(std::abs(a) <= 1.0 && std::abs(b) <= 1.0)) return false;
     wrap_a_[g] = static_cast<std::int8_t>(a);
     wrap_b_[g] = static_cast<std::int8_t>(b);
     any_wrap |= (wrap_a_[g] | wrap_b_[g]) != 0;
   }
 
-  // New shifts, then every triangle counter-clockwise and one cell of area.
-  double twice_area = 0.0;
-  for (Triangle& tri : triangles_) {
+  // New shifts and circles, then every triangle counter-clockwise and one cell of area.
+  circles_.resize(triangles_.size());
+  const auto triangle_count = static_cast<std::int32_t>(triangles_.size());
+  double twice_area = 0.0, extent = 0.0;
+  for (std::int32_t t = 0; t < triangle_count; ++t) {
+    Triangle& tri = triangles_[t];
     if (any_wrap) {
+      int moved = 0;
       for (int k = 0; k < 3; ++k) {
         const std::int32_t g = tri.grain[k];
-        const int i = tri.i[k] + offset_wrap * tri.j[k] - wrap_a_[g];
-        const int j = tri.j[k] - wrap_b_[g];
-        if (std::abs(i) > 4 || std::abs(j) > 4) return false;
-        tri.i[k] = static_cast<std::int8_t>(i);
-        tri.j[k] = static_cast<std::int8_t>(j);
+        const int di = offset_wrap * tri.j[k] - wrap_a_[g], dj = -wrap_b_[g];
+        moved |= di | dj;
+        tri.i[k] = static_cast<std::int8_t>(tri.i[k] + di);
+        tri.j[k] = static_cast<std::int8_t>(tri.j[k] + dj);
       }
-      normalize(tri);
-      for (int k = 0; k < 3; ++k) {
-        if (!shift_in_range(tri.i[k]) || !shift_in_range(tri.j[k])) return false;
+      if (moved != 0) {
+        normalize(tri);
+        for (int k = 0; k < 3; ++k) {
+          if (!shift_in_range(tri.i[k]) || !shift_in_range(tri.j[k])) return false;
+        }
       }
     }
-    const Image a{tri.grain[0], tri.i[0], tri.j[0]};
-    const Image b{tri.grain[1], tri.i[1], tri.j[1]};
-    const Image c{tri.grain[2], tri.i[2], tri.j[2]};
-    if (orient(a, b, c) <= 0) return false;
-    twice_area += predicates::orient2d_determinant(position(a), position(b), position(c));
+    extent = std::max(extent, prepare(t));
+    twice_area += circles_[t].coefficients.d;
+  }
+  triangle_extent_ = 0.0;
+  widen_bounds(extent);
+  for (std::int32_t t = 0; t < triangle_count; ++t) {
+    if (circles_[t].coefficients.d > bounds_.orient) continue;
+    const Triangle& tri = triangles_[t];
+    if (orient({tri.grain[0], tri.i[0], tri.j[0]}, {tri.grain[1], tri.i[1], tri.j[1]},
+               {tri.grain[2], tri.i[2], tri.j[2]}) <= 0) {
+      return false;
+    }
   }
   const double cell = length * height;
   if (!(std::abs(0.5 * twice_area - cell) < 0.5 * cell)) return false;
@@ -287,7 +329,6 @@ bool FlipRepair::repair(std::span<const Point2> grains, const LeesEdwardsBox& bo
   // again.
   const std::size_t flip_limit = kFlipsPerGrain * grain_count + 64;
   pending_.clear();
-  const auto triangle_count = static_cast<std::int32_t>(triangles_.size());
   for (std::int32_t t = 0; t < triangle_count; ++t) {
     for (int k = 0; k < 3; ++k) {
       if (4 * t + k > triangles_[t].across[k] || legal(t, k)) continue;

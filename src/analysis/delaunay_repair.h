@@ -87,16 +87,29 @@ class FlipRepair {
     std::int32_t grain;
     int i, j;
   };
+  /// A triangle's prepared in-circle test (apex: corner 2), as TriangulationCore's.
+  struct Circle {
+    Point2 apex;
+    predicates::CircleCoefficients coefficients;
+  };
 
   bool legal(std::int32_t t, int k) const;
   bool flip(std::int32_t t, int k);
   void normalize(Triangle& tri) const;
+  /// Prepares the circle of triangle t; returns the largest coordinate difference of its corners.
+  double prepare(std::int32_t t);
+  void widen_bounds(double triangle_extent);
   Point2 position(const Image& v) const;
   int orient(const Image& a, const Image& b, const Image& c) const;
   int incircle(const Image& a, const Image& b, const Image& c, const Image& d) const;
   int tie_break(const Image& a, const Image& b, const Image& c, const Image& d) const;
 
   std::vector<Triangle> triangles_;
+  std::vector<Circle> circles_;
+  // Static filters for every quadrilateral of two triangles: twice the largest coordinate
+  // difference within a triangle bounds the differences within a pair of neighbours.
+  double triangle_extent_ = 0.0;
+  predicates::StaticBounds bounds_{};
   std::vector<Point2> previous_;  // the grains of the last frame
   std::vector<std::int8_t> wrap_a_, wrap_b_;
   std::vector<std::int32_t> pending_;  // edge handles still to check
