@@ -289,7 +289,7 @@ void BM_DelaunayFrame_CGAL(benchmark::State& state) {
 
 // Spacings in 1e-4 strain: 0.001 and 0.01 (the targets), then a sweep to where rebuilding wins.
 void frame_spacings(benchmark::internal::Benchmark* b) {
-  for (const std::int64_t spacing : {10, 100, 300, 1000, 2000, 3000, 5000}) b->Arg(spacing);
+  for (const std::int64_t spacing : {10, 100, 300, 500, 700, 1000, 2000, 5000}) b->Arg(spacing);
   b->Unit(benchmark::kMillisecond);
 }
 

@@ -310,7 +310,14 @@ bool FlipRepair::repair(std::span<const Point2> grains, const LeesEdwardsBox& bo
       }
     }
     extent = std::max(extent, prepare(t));
-    twice_area += circles_[t].coefficients.d;
+    const double twice = circles_[t].coefficients.d;
+    twice_area += twice;
+    // A triangle that looks inverted is decided at once, so a failing repair stops early.
+    if (!(twice > 0.0) &&
+        orient({tri.grain[0], tri.i[0], tri.j[0]}, {tri.grain[1], tri.i[1], tri.j[1]},
+               {tri.grain[2], tri.i[2], tri.j[2]}) <= 0) {
+      return false;
+    }
   }
   triangle_extent_ = 0.0;
   widen_bounds(extent);

@@ -1,7 +1,8 @@
 // Our Delaunay triangulations against CGAL's Delaunay_triangulation_2 (exact predicates, inexact
 // constructions): the same edge set on random and clustered planar sets, and on sheared periodic
 // frames the kept triangles are exactly CGAL's triangles of the same real + ghost points that have
-// their lowest (grain, j, i) vertex real.
+// their lowest (grain, j, i) vertex real, whether triangulated afresh or repaired by flips from the
+// frame before (PeriodicDelaunay::update).
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
@@ -191,6 +192,96 @@ TEST(DelaunayAgainstCgal, DenseShearedPacking) {
     }
   }
   ASSERT_NO_FATAL_FAILURE(expect_periodic_frame_matches_cgal(x, y, box));
+}
+
+// A periodic triangle as the images at its corners, from the corner of smallest (grain, j, i),
+// translated so that corner is real: (grain, i, j) three times.
+using ImageTriangle = std::array<int, 9>;
+
+ImageTriangle image_triangle(std::array<PeriodicImage, 3> c) {
+  int first = 0;
+  for (int k = 1; k < 3; ++k) {
+    if (image_key(c[k]) < image_key(c[first])) first = k;
+  }
+  ImageTriangle out;
+  for (int k = 0; k < 3; ++k) {
+    const PeriodicImage& v = c[(first + k) % 3];
+    out[3 * k] = v.grain;
+    out[3 * k + 1] = v.i - c[first].i;
+    out[3 * k + 2] = v.j - c[first].j;
+  }
+  return out;
+}
+
+TEST(DelaunayAgainstCgal, RepairedShearedFrames) {
+  // A jittered triangular lattice sheared frame after frame (0.01 strain, fluctuations of 0.01
+  // spacing): each repaired frame has exactly the periodic triangles CGAL finds among the real +
+  // ghost points of that frame.
+  LeesEdwardsBox box{40.0, 36 * std::sqrt(3.0) / 2.0, 0.0, 0.0};
+  box.offset = 0.93 * box.length;
+  std::mt19937_64 rng(25);
+  std::uniform_real_distribution<double> shake(-0.2, 0.2);
+  std::normal_distribution<double> fluctuation(0.0, 0.01);
+  std::vector<double> x, y;
+  for (int r = 0; r < 36; ++r) {
+    for (int c = 0; c < 40; ++c) {
+      double px = c + 0.5 * (r % 2) + shake(rng);
+      double py = (r + 0.5) * std::sqrt(3.0) / 2.0 + shake(rng);
+      double vx = 0.0;
+      wrap_into_cell(box, px, py, vx);
+      x.push_back(px);
+      y.push_back(py);
+    }
+  }
+  PeriodicDelaunay repaired;
+  repaired.update(x, y, box);
+  int repairs = 0;
+  for (int frame = 0; frame < 10; ++frame) {
+    SCOPED_TRACE(frame);
+    const double strain = 0.01;
+    box.offset += strain * box.height;
+    box.offset -= box.length * std::floor(box.offset / box.length);
+    for (std::size_t g = 0; g < x.size(); ++g) {
+      double px = x[g] + strain * (y[g] - 0.5 * box.height) + fluctuation(rng);
+      double py = y[g] + fluctuation(rng);
+      double vx = 0.0;
+      wrap_into_cell(box, px, py, vx);
+      x[g] = px;
+      y[g] = py;
+    }
+    repairs += !repaired.update(x, y, box);
+
+    PeriodicDelaunay fresh;
+    fresh.triangulate(x, y, box);
+    std::vector<double> ex, ey;
+    for (const Point2 p : fresh.extended_points()) {
+      ex.push_back(p.x);
+      ey.push_back(p.y);
+    }
+    const std::span<const PeriodicImage> images = fresh.extended_images();
+    const CgalDelaunay dt = cgal_triangulation(ex, ey);
+    std::set<ImageTriangle> expected;
+    for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
+      const ImageTriangle t =
+          image_triangle({images[f->vertex(0)->info()], images[f->vertex(1)->info()],
+                          images[f->vertex(2)->info()]});
+      int lowest = 0;
+      for (int k = 1; k < 3; ++k) {
+        if (image_key(images[f->vertex(k)->info()]) < image_key(images[f->vertex(lowest)->info()]))
+          lowest = k;
+      }
+      const PeriodicImage& low = images[f->vertex(lowest)->info()];
+      if (low.i == 0 && low.j == 0) expected.insert(t);
+    }
+    std::set<ImageTriangle> actual;
+    for (std::size_t t = 0; t < repaired.result().size(); ++t) {
+      actual.insert(
+          image_triangle({repaired.corner(t, 0), repaired.corner(t, 1), repaired.corner(t, 2)}));
+    }
+    EXPECT_EQ(actual.size(), 2 * x.size());
+    EXPECT_TRUE(actual == expected) << actual.size() << " repaired, CGAL " << expected.size();
+  }
+  EXPECT_EQ(repairs, 10);
 }
 
 }  // namespace
