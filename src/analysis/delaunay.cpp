@@ -118,13 +118,20 @@ bool PeriodicDelaunay::update(std::span<const double> x, std::span<const double>
   triangulate_loaded(box);
   const std::span<const std::array<std::int32_t, 3>> extended = extended_triangles_;
   rebuilt_corners_.resize(extended.size());
+  rebuilt_slots_.resize(extended.size());
   for (std::size_t t = 0; t < extended.size(); ++t) {
     for (int k = 0; k < 3; ++k) {
       const PeriodicImage& image = extended_images_[extended[t][k]];
       rebuilt_corners_[t][k] = {image.grain, image.i, image.j};
+      // A kept neighbour keeps the core's vertex order, so the core's slot holds; a neighbour
+      // reached through a translate (resolve_neighbor) is looked up by the repair.
+      const std::int32_t core_triangle = kept_[t];
+      const bool kept_as_is = kept_index_[core_.neighbor(core_triangle, k)] >= 0;
+      rebuilt_slots_[t][k] =
+          kept_as_is ? static_cast<std::int8_t>(core_.neighbor_slot(core_triangle, k)) : -1;
     }
   }
-  repair_.reset(rebuilt_corners_, result_.neighbors, grains_, box);
+  repair_.reset(rebuilt_corners_, result_.neighbors, rebuilt_slots_, grains_, box);
   return true;
 }
 

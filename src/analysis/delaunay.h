@@ -125,6 +125,7 @@ class PeriodicDelaunay {
   PeriodicTriangulation result_;
   delaunay_detail::FlipRepair repair_;
   std::vector<std::array<delaunay_detail::FlipRepair::Corner, 3>> rebuilt_corners_;
+  std::vector<std::array<std::int8_t, 3>> rebuilt_slots_;  // -1: the neighbour is a translate
   bool result_from_repair_ = false;  // whether corner() reads repair_ (else the extended set)
   double coordinate_error_ = 0.0;
   double next_margin_ = 0.0;

@@ -168,6 +168,8 @@ class TriangulationCore {
   Point2 corner(std::int32_t t, int k) const { return triangles_[t].corner[k]; }
   /// The triangle across the edge opposite vertex k of triangle t.
   std::int32_t neighbor(std::int32_t t, int k) const { return triangles_[t].across[k] >> 2; }
+  /// The slot of that edge in the neighbour: the edge is opposite its vertex neighbor_slot(t, k).
+  int neighbor_slot(std::int32_t t, int k) const { return triangles_[t].across[k] & 3; }
   bool is_infinite(std::int32_t t) const {
     const TriangleVertices& v = triangles_[t].vertices;
     return (v.index[0] | v.index[1] | v.index[2]) < 0;

@@ -33,6 +33,7 @@ bool shift_in_range(int s) {
 
 void FlipRepair::reset(std::span<const std::array<Corner, 3>> corners,
                        const std::vector<std::array<std::int32_t, 3>>& neighbors,
+                       std::span<const std::array<std::int8_t, 3>> slots,
                        std::span<const Point2> grains, const LeesEdwardsBox& box) {
   ready_ = false;
   const std::size_t count = corners.size();
@@ -52,6 +53,10 @@ void FlipRepair::reset(std::span<const std::array<Corner, 3>> corners,
     Triangle& tri = triangles_[t];
     for (int k = 0; k < 3; ++k) {
       const std::int32_t u = neighbors[t][k];
+      if (slots[t][k] >= 0) {
+        tri.across[k] = 4 * u + slots[t][k];
+        continue;
+      }
       const Triangle& other = triangles_[u];
       const int b = next(k), c = previous(k);
       int found = -1;

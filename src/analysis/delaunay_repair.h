@@ -51,10 +51,12 @@ class FlipRepair {
   };
 
   /// Starts from a rebuilt frame: corners[t][k] the image at corner k of triangle t, neighbors as
-  /// in `PeriodicTriangulation`, grains the frame's positions.
+  /// in `PeriodicTriangulation`, slots[t][k] the edge's slot in that neighbour when known (else
+  /// -1: it is looked up), grains the frame's positions.
   void reset(std::span<const std::array<Corner, 3>> corners,
              const std::vector<std::array<std::int32_t, 3>>& neighbors,
-             std::span<const Point2> grains, const LeesEdwardsBox& box);
+             std::span<const std::array<std::int8_t, 3>> slots, std::span<const Point2> grains,
+             const LeesEdwardsBox& box);
   /// Whether a frame has been taken (and no failed repair has spoiled it since).
   bool ready() const { return ready_; }
   void invalidate() { ready_ = false; }
