@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <initializer_list>
 #include <stdexcept>
 
 #include "src/analysis/delaunay_core.h"
@@ -86,6 +87,15 @@ void FlipRepair::reset(std::span<const std::array<Corner, 3>> corners,
   ready_ = true;
 }
 
+bool FlipRepair::filterable(std::initializer_list<Image> images) {
+  // Beyond kLargestShift the products i L and j offset may round, which coordinate_error_ does
+  // not cover: such tests go to the exact stage directly.
+  for (const Image& v : images) {
+    if (!shift_in_range(v.i) || !shift_in_range(v.j)) return false;
+  }
+  return true;
+}
+
 Point2 FlipRepair::position(const Image& v) const {
   const Point2 g = grains_[v.grain];
   if ((v.i | v.j) == 0) return g;
@@ -96,7 +106,9 @@ Point2 FlipRepair::position(const Image& v) const {
 int FlipRepair::orient(const Image& a, const Image& b, const Image& c) const {
   const bool shifted = (a.i | a.j | b.i | b.j | c.i | c.j) != 0;
   const Point2 pa = position(a), pb = position(b), pc = position(c);
-  const int s = predicates::orient2d_sign_filtered(pa, pb, pc, shifted ? coordinate_error_ : 0.0);
+  const int s = filterable({a, b, c}) ? predicates::orient2d_sign_filtered(
+                                            pa, pb, pc, shifted ? coordinate_error_ : 0.0)
+                                      : 0;
   if (s != 0) return s;
   if (!shifted) {
     const double d = predicates::orient2d(pa, pb, pc);
@@ -111,8 +123,9 @@ int FlipRepair::orient(const Image& a, const Image& b, const Image& c) const {
 int FlipRepair::incircle(const Image& a, const Image& b, const Image& c, const Image& d) const {
   const bool shifted = (a.i | a.j | b.i | b.j | c.i | c.j | d.i | d.j) != 0;
   const Point2 pa = position(a), pb = position(b), pc = position(c), pd = position(d);
-  const int s =
-      predicates::incircle_sign_filtered(pa, pb, pc, pd, shifted ? coordinate_error_ : 0.0);
+  const int s = filterable({a, b, c, d}) ? predicates::incircle_sign_filtered(
+                                               pa, pb, pc, pd, shifted ? coordinate_error_ : 0.0)
+                                         : 0;
   if (s != 0) return s;
   if (!shifted) {
     const double v = predicates::incircle(pa, pb, pc, pd);
@@ -205,10 +218,12 @@ bool FlipRepair::legal(std::int32_t t, int k) const {
   const Image vb{tri.grain[b], tri.i[b], tri.j[b]};
   const Image vc{tri.grain[c], tri.i[c], tri.j[c]};
   const Image vd{other.grain[m], other.i[m] + ti, other.j[m] + tj};
-  const Circle& circle = circles_[t];
-  const double value = circle.coefficients.test(circle.apex, position(vd));
-  if (value > bounds_.circle) return false;
-  if (value < -bounds_.circle) return true;
+  if (filterable({vd})) {
+    const Circle& circle = circles_[t];
+    const double value = circle.coefficients.test(circle.apex, position(vd));
+    if (value > bounds_.circle) return false;
+    if (value < -bounds_.circle) return true;
+  }
   const int s = incircle(va, vb, vc, vd);
   if (s != 0) return s < 0;
   return tie_break(va, vb, vc, vd) < 0;

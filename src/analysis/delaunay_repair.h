@@ -32,6 +32,7 @@
 // one of its edges sees that edge's ends on opposite sides), so every flip is valid.
 #include <array>
 #include <cstdint>
+#include <initializer_list>
 #include <span>
 #include <vector>
 
@@ -101,6 +102,8 @@ class FlipRepair {
   /// Prepares the circle of triangle t; returns the largest coordinate difference of its corners.
   double prepare(std::int32_t t);
   void widen_bounds(double triangle_extent);
+  /// Whether the filters' coordinate error bound covers these images.
+  static bool filterable(std::initializer_list<Image> images);
   Point2 position(const Image& v) const;
   int orient(const Image& a, const Image& b, const Image& c) const;
   int incircle(const Image& a, const Image& b, const Image& c, const Image& d) const;
