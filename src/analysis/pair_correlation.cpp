@@ -56,11 +56,11 @@ struct Binning {
   std::int32_t outside;  ///< histogram slot of the pairs not counted
 };
 
-// Pairs (i, j) for j in (i, n): histogram slot 2 b + same, where same = 1 when the two grains share
-// their primary vortex label. Slots of kCopies interleaved copies, `stride` apart.
-void count_row(const LeesEdwardsBox& box, const double* x, const double* y,
-               const std::int32_t* primary, std::size_t i, std::size_t n, const Binning& binning,
-               std::int64_t* histogram, std::size_t stride, std::int32_t* index) {
+// Pairs (i, j) for j in (i, n): histogram slot b (the bin), or `outside`. Slots of kCopies
+// interleaved copies, `stride` apart.
+void count_row(const LeesEdwardsBox& box, const double* x, const double* y, std::size_t i,
+               std::size_t n, const Binning& binning, std::int64_t* histogram, std::size_t stride,
+               std::int32_t* index) {
   // Local copies: provably unaliased by the index stores, so they stay in registers and the pair
   // loop vectorises.
   const LeesEdwardsBox cell = box;
@@ -71,21 +71,17 @@ void count_row(const LeesEdwardsBox& box, const double* x, const double* y,
   const std::int32_t outside = binning.outside;
   const double xi = x[i];
   const double yi = y[i];
-  const std::int32_t label_i = primary[i];
-  const std::int32_t in_vortex_i = label_i >= 0 ? 1 : 0;
   for (std::size_t tile_begin = i + 1; tile_begin < n; tile_begin += kTile) {
     const std::size_t count = std::min(kTile, n - tile_begin);
     const double* __restrict xj = x + tile_begin;
     const double* __restrict yj = y + tile_begin;
-    const std::int32_t* __restrict label_j = primary + tile_begin;
     std::int32_t* __restrict slot = index;
     for (std::size_t j = 0; j < count; ++j) {
       const PairSeparation s = separation(cell, xi, yi, xj[j], yj[j]);
       const double r2 = s.dx * s.dx + s.dy * s.dy;
       const std::int32_t bin =
           std::min(bin_of_squared_distance(r2, bin_width, inverse_width), last_bin);
-      const std::int32_t same = in_vortex_i & (label_j[j] == label_i ? 1 : 0);
-      slot[j] = r2 < cutoff_squared ? 2 * bin + same : outside;
+      slot[j] = r2 < cutoff_squared ? bin : outside;
     }
     std::size_t j = 0;
     for (; j + kCopies <= count; j += kCopies) {
@@ -105,12 +101,21 @@ const std::vector<std::int64_t>& find_ints(
 
 }  // namespace
 
+std::int64_t reference_interval(std::int64_t grains, std::int64_t snapshots, double pair_budget) {
+  const double pairs = 0.5 * static_cast<double>(grains) * static_cast<double>(grains - 1);
+  if (snapshots <= 1 || !(pairs > 0.0)) return 1;
+  const double affordable = std::floor(pair_budget / pairs);
+  const auto references =
+      static_cast<std::int64_t>(std::clamp(affordable, 1.0, static_cast<double>(snapshots)));
+  return (snapshots + references - 1) / references;  // ceil: at most `references` of them
+}
+
 PairCorrelationAccumulator::PairCorrelationAccumulator(const PairCorrelationOptions& options)
     : options_(options) {
   if (!(options.bin_width > 0.0) || !(options.r_max > 0.0) || options.blocks < 1 ||
-      options.expected_snapshots < 1) {
+      options.expected_snapshots < 1 || options.reference_every < 1) {
     throw std::invalid_argument(
-        "g(r): r_max, bin_width, blocks and expected_snapshots must be > 0");
+        "g(r): r_max, bin_width, blocks, expected_snapshots and reference_every must be > 0");
   }
   // A hair of tolerance so that r_max = 60 with w = 0.1 gives 600 bins despite 60 / 0.1 rounding.
   const double bins = std::floor(options.r_max / options.bin_width + 1e-9);
@@ -125,6 +130,7 @@ PairCorrelationAccumulator::PairCorrelationAccumulator(const PairCorrelationOpti
   block_same_.assign(blocks * bins_, 0);
   block_self_all_.assign(blocks, 0);
   block_self_same_.assign(blocks, 0);
+  block_reference_snapshots_.assign(blocks, 0);
 }
 
 void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::span<const double> y,
@@ -162,19 +168,16 @@ void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::sp
       grain_vortices_[stamp_[grain]++] = static_cast<std::int32_t>(v);
     }
   }
-  primary_label_.resize(n);
   std::int64_t grains_in_vortices = 0;
   for (std::size_t g = 0; g < n; ++g) {
-    const bool member = grain_vortex_offsets_[g + 1] > grain_vortex_offsets_[g];
-    primary_label_[g] = member ? grain_vortices_[grain_vortex_offsets_[g]] : -1;
-    grains_in_vortices += member ? 1 : 0;
+    grains_in_vortices += grain_vortex_offsets_[g + 1] > grain_vortex_offsets_[g] ? 1 : 0;
   }
 
   Binning binning;
   binning.bin_width = options_.bin_width;
   binning.inverse_width = 1.0 / options_.bin_width;
   binning.last_bin = bins_ - 1;
-  binning.outside = 2 * bins_;
+  binning.outside = bins_;
   // The last edge written as the bin edges are, so that r2 < cutoff puts every pair in a bin.
   const double last_edge = bins_ * options_.bin_width;
   const double half_side = 0.5 * std::min(box.length, box.height);
@@ -185,62 +188,73 @@ void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::sp
   std::int64_t* block_all = block_all_.data() + block * bins_;
   std::int64_t* block_same = block_same_.data() + block * bins_;
 
-  // All pairs, by primary label: exact except for pairs whose common vortex is not the primary one
-  // of both grains, fixed below.
-  int threads = 1;
+  // The reference histogram (all pairs) at every reference_every-th snapshot.
+  if (snapshots_ % options_.reference_every == 0) {
+    int threads = 1;
 #ifdef _OPENMP
-  threads = std::max(1, omp_get_max_threads());
+    threads = std::max(1, omp_get_max_threads());
 #endif
-  // Padded to a cache line, so that threads never write into one another's line.
-  const std::size_t stride = (static_cast<std::size_t>(2 * bins_ + 1) + 7) / 8 * 8;
-  // Zeroed here, not by each thread: a team may run with fewer threads (the `if` below) and the
-  // merge reads every slot.
-  thread_histograms_.assign(static_cast<std::size_t>(threads) * kCopies * stride, 0);
-  const double* xs = x.data();
-  const double* ys = y.data();
-  const std::int32_t* primary = primary_label_.data();
-  // A few hundred grains are done faster than a thread team wakes up.
+    // Padded to a cache line, so that threads never write into one another's line.
+    const std::size_t stride = (static_cast<std::size_t>(bins_ + 1) + 7) / 8 * 8;
+    // Zeroed here, not by each thread: a team may run with fewer threads (the `if` below) and the
+    // merge reads every slot.
+    thread_histograms_.assign(static_cast<std::size_t>(threads) * kCopies * stride, 0);
+    const double* xs = x.data();
+    const double* ys = y.data();
+    // A few hundred grains are done faster than a thread team wakes up.
 #pragma omp parallel num_threads(threads) if (n >= 512)
-  {
-    int thread = 0;
+    {
+      int thread = 0;
 #ifdef _OPENMP
-    thread = omp_get_thread_num();
+      thread = omp_get_thread_num();
 #endif
-    std::int64_t* histogram = thread_histograms_.data() + thread * kCopies * stride;
-    alignas(64) std::int32_t index[kTile];
-    // Row i holds n - 1 - i pairs: dynamic scheduling evens out the triangle.
+      std::int64_t* histogram = thread_histograms_.data() + thread * kCopies * stride;
+      alignas(64) std::int32_t index[kTile];
+      // Row i holds n - 1 - i pairs: dynamic scheduling evens out the triangle.
 #pragma omp for schedule(dynamic, 16)
-    for (std::size_t i = 0; i < n; ++i) {
-      count_row(box, xs, ys, primary, i, n, binning, histogram, stride, index);
-    }
-  }
-  for (int thread = 0; thread < threads; ++thread) {
-    for (std::size_t copy = 0; copy < kCopies; ++copy) {
-      const std::int64_t* histogram =
-          thread_histograms_.data() + (thread * kCopies + copy) * stride;
-      for (std::int32_t b = 0; b < bins_; ++b) {
-        block_all[b] += histogram[2 * b] + histogram[2 * b + 1];
-        block_same[b] += histogram[2 * b + 1];
+      for (std::size_t i = 0; i < n; ++i) {
+        count_row(box, xs, ys, i, n, binning, histogram, stride, index);
       }
     }
+    for (int thread = 0; thread < threads; ++thread) {
+      for (std::size_t copy = 0; copy < kCopies; ++copy) {
+        const std::int64_t* histogram =
+            thread_histograms_.data() + (thread * kCopies + copy) * stride;
+        for (std::int32_t b = 0; b < bins_; ++b) block_all[b] += histogram[b];
+      }
+    }
+    ++block_reference_snapshots_[block];
   }
 
-  // Grains in several vortices: their pairs with a grain of a common but non-primary vortex were
-  // counted as "different". Each such unordered pair is added once, from its grain in several
-  // vortices (from the smaller index when both are).
-  stamp_.assign(n, -1);
-  for (std::int32_t a = 0; a < grains; ++a) {
-    const std::int32_t first = grain_vortex_offsets_[a];
-    const std::int32_t last = grain_vortex_offsets_[a + 1];
-    if (last - first < 2) continue;
-    for (std::int32_t m = first; m < last; ++m) {
-      for (const std::int32_t j : vortices.vortex(grain_vortices_[m])) {
-        if (j == a || stamp_[j] == a) continue;
-        stamp_[j] = a;
-        const bool j_in_several = grain_vortex_offsets_[j + 1] - grain_vortex_offsets_[j] >= 2;
-        if (j_in_several && j < a) continue;
-        if (primary_label_[j] == primary_label_[a]) continue;  // already counted as same
-        const PairSeparation s = separation(box, x[a], y[a], x[j], y[j]);
+  // Same-vortex pairs, over the pairs within each vortex only. A pair held by several vortices
+  // counts once, in the first (lowest label) of them: vortex v counts (a, b) unless both grains
+  // are in several vortices and their first common one comes before v.
+  const std::int32_t* offsets = grain_vortex_offsets_.data();
+  const std::int32_t* memberships = grain_vortices_.data();
+  auto first_common_vortex = [&](std::int32_t a, std::int32_t b) {
+    std::int32_t p = offsets[a], q = offsets[b];
+    while (p < offsets[a + 1] && q < offsets[b + 1]) {
+      if (memberships[p] == memberships[q]) return memberships[p];
+      if (memberships[p] < memberships[q]) {
+        ++p;
+      } else {
+        ++q;
+      }
+    }
+    return std::int32_t{-1};
+  };
+  for (std::size_t v = 0; v < vortex_count; ++v) {
+    const std::span<const std::int32_t> members = vortices.vortex(v);
+    for (std::size_t p = 0; p < members.size(); ++p) {
+      const std::int32_t a = members[p];
+      const bool a_in_several = offsets[a + 1] - offsets[a] >= 2;
+      for (std::size_t q = p + 1; q < members.size(); ++q) {
+        const std::int32_t b = members[q];
+        if (a_in_several && offsets[b + 1] - offsets[b] >= 2 &&
+            first_common_vortex(a, b) != static_cast<std::int32_t>(v)) {
+          continue;
+        }
+        const PairSeparation s = separation(box, x[a], y[a], x[b], y[b]);
         const double r2 = s.dx * s.dx + s.dy * s.dy;
         if (!(r2 < binning.cutoff_squared)) continue;
         ++block_same[std::min(bin_of_squared_distance(r2, binning.bin_width, binning.inverse_width),
@@ -258,29 +272,41 @@ void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::sp
 }
 
 void PairCorrelationAccumulator::summarise(std::size_t first, std::size_t last,
-                                           std::vector<std::int64_t>& all,
+                                           std::vector<double>& all,
                                            std::vector<std::int64_t>& same, std::int64_t& self_all,
                                            std::int64_t& self_same) const {
-  all.assign(bins_, 0);
   same.assign(bins_, 0);
   self_all = 0;
   self_same = 0;
+  std::int64_t snapshots = 0;
   for (std::size_t block = first; block < last; ++block) {
-    for (std::int32_t b = 0; b < bins_; ++b) {
-      all[b] += block_all_[block * bins_ + b];
-      same[b] += block_same_[block * bins_ + b];
-    }
+    for (std::int32_t b = 0; b < bins_; ++b) same[b] += block_same_[block * bins_ + b];
     self_all += block_self_all_[block];
     self_same += block_self_same_[block];
+    snapshots += block_snapshots_[block];
+  }
+  // The reference histogram is the window's: its pairs per reference snapshot, times the
+  // snapshots of the range. Exact integers when every snapshot is a reference (a S / S).
+  std::int64_t references = 0;
+  std::vector<std::int64_t> counted(bins_, 0);
+  for (std::size_t block = 0; block < block_snapshots_.size(); ++block) {
+    for (std::int32_t b = 0; b < bins_; ++b) counted[b] += block_all_[block * bins_ + b];
+    references += block_reference_snapshots_[block];
+  }
+  all.assign(bins_, 0.0);
+  if (references == 0) return;
+  for (std::int32_t b = 0; b < bins_; ++b) {
+    all[b] = static_cast<double>(counted[b]) * static_cast<double>(snapshots) /
+             static_cast<double>(references);
   }
 }
 
-double PairCorrelationAccumulator::size_of(const std::vector<std::int64_t>& all,
+double PairCorrelationAccumulator::size_of(const std::vector<double>& all,
                                            const std::vector<std::int64_t>& same,
                                            std::int64_t self_all, std::int64_t self_same) const {
-  auto weight = [&](std::int64_t a, std::int64_t s) {
+  auto weight = [&](double a, std::int64_t s) {
     if (options_.weight == PairWeight::Count) return static_cast<double>(s);
-    return a > 0 ? static_cast<double>(s) / static_cast<double>(a) : 0.0;
+    return a > 0.0 ? static_cast<double>(s) / a : 0.0;
   };
   // The centres are stored before use, so no fused multiply-add joins them to the sums: l is
   // the same bits on every path that computes it.
@@ -289,7 +315,7 @@ double PairCorrelationAccumulator::size_of(const std::vector<std::int64_t>& all,
     centre[b] = (b + 0.5) * options_.bin_width;
     w[b] = weight(all[b], same[b]);
   }
-  const double self_w = weight(self_all, self_same);
+  const double self_w = weight(static_cast<double>(self_all), self_same);
   if (options_.distance == PairDistance::Centres) return vortex_size(centre, w, self_w);
   // Contact: r = rho - d, so l averages the centre distance rho itself (0 for the self bin).
   double weighted = 0.0, total = self_w;
@@ -303,21 +329,26 @@ double PairCorrelationAccumulator::size_of(const std::vector<std::int64_t>& all,
 PairCorrelationResult PairCorrelationAccumulator::result() const {
   PairCorrelationResult out;
   out.snapshots = snapshots_;
-  summarise(0, block_snapshots_.size(), out.all_pairs, out.same_pairs, out.self_all, out.self_same);
+  std::vector<double> all;
+  summarise(0, block_snapshots_.size(), all, out.same_pairs, out.self_all, out.self_same);
+  out.all_pairs.assign(bins_, 0);
+  for (std::size_t block = 0; block < block_snapshots_.size(); ++block) {
+    for (std::int32_t b = 0; b < bins_; ++b) out.all_pairs[b] += block_all_[block * bins_ + b];
+    out.reference_snapshots += block_reference_snapshots_[block];
+  }
   out.bin_centre.resize(bins_);
   out.g.resize(bins_);
   for (std::int32_t b = 0; b < bins_; ++b) {
     out.bin_centre[b] = (b + 0.5) * options_.bin_width;
-    out.g[b] = out.all_pairs[b] > 0
-                   ? static_cast<double>(out.same_pairs[b]) / static_cast<double>(out.all_pairs[b])
-                   : 0.0;
+    out.g[b] = all[b] > 0.0 ? static_cast<double>(out.same_pairs[b]) / all[b] : 0.0;
   }
+  out.all_pairs_per_window = all;
   out.self_g = out.self_all > 0
                    ? static_cast<double>(out.self_same) / static_cast<double>(out.self_all)
                    : 0.0;
-  out.vortex_size = size_of(out.all_pairs, out.same_pairs, out.self_all, out.self_same);
+  out.vortex_size = size_of(all, out.same_pairs, out.self_all, out.self_same);
 
-  std::vector<std::int64_t> all, same;
+  std::vector<std::int64_t> same;
   std::int64_t self_all = 0, self_same = 0;
   for (std::size_t block = 0; block < block_snapshots_.size(); ++block) {
     double block_size = kNaN;
@@ -348,7 +379,7 @@ void PairCorrelationAccumulator::save(std::map<std::string, std::vector<double>>
                                       std::map<std::string, std::vector<std::int64_t>>& ints,
                                       const std::string& prefix) const {
   ints[prefix + "layout"] = {bins_, options_.blocks, options_.expected_snapshots,
-                             options_.self_pairs ? 1 : 0};
+                             options_.self_pairs ? 1 : 0, options_.reference_every};
   // The weight and distance readings change only l's formula, not the counts: not in the layout.
   ints[prefix + "snapshots"] = {snapshots_};
   ints[prefix + "block_snapshots"] = block_snapshots_;
@@ -356,6 +387,7 @@ void PairCorrelationAccumulator::save(std::map<std::string, std::vector<double>>
   ints[prefix + "same_pairs"] = block_same_;
   ints[prefix + "self_all"] = block_self_all_;
   ints[prefix + "self_same"] = block_self_same_;
+  ints[prefix + "reference_snapshots"] = block_reference_snapshots_;
   reals[prefix + "bin_width"] = {options_.bin_width};
 }
 
@@ -363,12 +395,12 @@ void PairCorrelationAccumulator::load(const std::map<std::string, std::vector<do
                                       const std::map<std::string, std::vector<std::int64_t>>& ints,
                                       const std::string& prefix) {
   const std::vector<std::int64_t> layout = {bins_, options_.blocks, options_.expected_snapshots,
-                                            options_.self_pairs ? 1 : 0};
+                                            options_.self_pairs ? 1 : 0, options_.reference_every};
   const auto width = reals.find(prefix + "bin_width");
   if (find_ints(ints, prefix + "layout") != layout || width == reals.end() ||
       width->second.size() != 1 || width->second[0] != options_.bin_width) {
     throw std::invalid_argument(
-        "g(r) checkpoint: bins, blocks, snapshots or self_pairs differ "
+        "g(r) checkpoint: bins, blocks, snapshots, self_pairs or the reference interval differ "
         "from this run's");
   }
   const std::vector<std::int64_t>& snapshots = find_ints(ints, prefix + "snapshots");
@@ -377,9 +409,11 @@ void PairCorrelationAccumulator::load(const std::map<std::string, std::vector<do
   const std::vector<std::int64_t>& same = find_ints(ints, prefix + "same_pairs");
   const std::vector<std::int64_t>& self_all = find_ints(ints, prefix + "self_all");
   const std::vector<std::int64_t>& self_same = find_ints(ints, prefix + "self_same");
+  const std::vector<std::int64_t>& references = find_ints(ints, prefix + "reference_snapshots");
   if (snapshots.size() != 1 || block_snapshots.size() != block_snapshots_.size() ||
       all.size() != block_all_.size() || same.size() != block_same_.size() ||
-      self_all.size() != block_self_all_.size() || self_same.size() != block_self_same_.size()) {
+      self_all.size() != block_self_all_.size() || self_same.size() != block_self_same_.size() ||
+      references.size() != block_reference_snapshots_.size()) {
     throw std::invalid_argument("g(r) checkpoint: array sizes inconsistent with the layout");
   }
   snapshots_ = snapshots[0];
@@ -388,6 +422,7 @@ void PairCorrelationAccumulator::load(const std::map<std::string, std::vector<do
   block_same_ = same;
   block_self_all_ = self_all;
   block_self_same_ = self_same;
+  block_reference_snapshots_ = references;
 }
 
 }  // namespace shearcell

@@ -12,12 +12,18 @@
 // - "Same vortex": some vortex holds both grains (vortices touching at a grain share it).
 // - Self pairs (option, default on): a separate r = 0 bin counts each grain with itself, all = 1
 //   per grain, same = 1 if the grain is in a vortex; it enters l with r = 0, i.e. weight (0 + d).
+// - Same-vortex pairs are counted in every snapshot, over the pairs within each vortex (O(sum of
+//   vortex sizes squared)). All pairs, the reference histogram, are counted in every
+//   `reference_every`-th snapshot (the first, then every k-th): a stationary quantity whose counts
+//   per bin are large, so that a few snapshots give it to well below the spread of the same-vortex
+//   counts. The window's reference, all(r) = counted(r) S / R over S snapshots of which R are
+//   references, scales to the snapshots of any range (a block): all_range = counted S_range / R.
 // - g = same / all per bin, 0 for a bin with no pairs. l is NaN when sum g = 0 (no vortex seen).
 // - Standard error of l: snapshot k falls in block min(B - 1, k B / expected_snapshots) of B
 //   (10) contiguous blocks; l_b from each non-empty block's own g; SE = std(l_b, ddof = 1) /
 //   sqrt(#blocks used); NaN with fewer than two usable blocks.
-// - Cost: O(N^2 / 2) pairs per snapshot, OpenMP over rows i with per-thread histograms; counts are
-//   integers, so results are identical for every thread count and schedule.
+// - Cost: O(N^2 / 2) pairs per reference snapshot, OpenMP over rows i with per-thread histograms;
+//   counts are integers, so results are identical for every thread count and schedule.
 #include <cstdint>
 #include <map>
 #include <span>
@@ -44,14 +50,21 @@ struct PairCorrelationOptions {
   PairDistance distance = PairDistance::Centres;
   std::int64_t expected_snapshots = 100;  ///< sets the snapshot blocks of the standard error
   std::int64_t blocks = 10;
+  std::int64_t reference_every = 1;  ///< all pairs counted in snapshots 0, k, 2k, ...
 };
 
+/// The reference interval k that keeps the all-pairs counting within `pair_budget` pair distances
+/// over `snapshots` snapshots of `grains` grains: at least one reference snapshot, at most all.
+std::int64_t reference_interval(std::int64_t grains, std::int64_t snapshots, double pair_budget);
+
 struct PairCorrelationResult {
-  std::vector<double> bin_centre;        ///< r, in d
-  std::vector<double> g;                 ///< same / all (0 where all = 0)
-  std::vector<std::int64_t> all_pairs;   ///< pairs counted per bin, summed over snapshots
-  std::vector<std::int64_t> same_pairs;  ///< of which in a common vortex
-  std::int64_t self_all = 0;             ///< self bin (0 when self pairs are off)
+  std::vector<double> bin_centre;       ///< r, in d
+  std::vector<double> g;                ///< same / all (0 where all = 0)
+  std::vector<std::int64_t> all_pairs;  ///< pairs counted per bin, over the reference snapshots
+  std::vector<double> all_pairs_per_window;  ///< all_pairs S / R: over all S snapshots
+  std::int64_t reference_snapshots = 0;      ///< R
+  std::vector<std::int64_t> same_pairs;      ///< of which in a common vortex
+  std::int64_t self_all = 0;                 ///< self bin (0 when self pairs are off)
   std::int64_t self_same = 0;
   double self_g = 0.0;
   double vortex_size = 0.0;               ///< l, in d
@@ -92,11 +105,11 @@ class PairCorrelationAccumulator {
             const std::string& prefix);
 
  private:
-  /// g and l of the summed histograms of blocks [first, last).
-  void summarise(std::size_t first, std::size_t last, std::vector<std::int64_t>& all,
+  /// The same-vortex and self counts of blocks [first, last), and the reference scaled to them.
+  void summarise(std::size_t first, std::size_t last, std::vector<double>& all,
                  std::vector<std::int64_t>& same, std::int64_t& self_all,
                  std::int64_t& self_same) const;
-  double size_of(const std::vector<std::int64_t>& all, const std::vector<std::int64_t>& same,
+  double size_of(const std::vector<double>& all, const std::vector<std::int64_t>& same,
                  std::int64_t self_all, std::int64_t self_same) const;
 
   PairCorrelationOptions options_;
@@ -109,9 +122,9 @@ class PairCorrelationAccumulator {
   std::vector<std::int64_t> block_same_;
   std::vector<std::int64_t> block_self_all_;
   std::vector<std::int64_t> block_self_same_;
+  std::vector<std::int64_t> block_reference_snapshots_;
 
   // Scratch reused every snapshot.
-  std::vector<std::int32_t> primary_label_;  ///< per grain: smallest vortex holding it, or -1
   std::vector<std::int32_t> grain_vortex_offsets_;  ///< per grain: its vortices (CSR)
   std::vector<std::int32_t> grain_vortices_;
   std::vector<std::int32_t> stamp_;

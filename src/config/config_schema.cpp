@@ -138,6 +138,9 @@ std::vector<KeySpec> make_keys() {
            "fit MSD = 2 D t for t gamma_dot above this"),
       real(SHEARCELL_KEY(analysis, bin_width), between(0.01, 10), "dr/d",
            "g(r) bin width, in mean diameters"),
+      real(SHEARCELL_KEY(analysis, reference_pairs), between(1, 1e15), "pairs",
+           "pair distances g(r)'s all-pairs reference histogram may count over the window: "
+           "it is counted in as many evenly spaced snapshots as this allows (one at least)"),
       boolean(SHEARCELL_KEY(analysis, self_pairs),
               "g(r) counts a grain with itself (r = 0) when it is in a vortex"),
       choice(SHEARCELL_KEY(analysis, jamming_threshold), {"all_edges", "touching"},

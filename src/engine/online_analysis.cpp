@@ -9,7 +9,8 @@
 namespace shearcell {
 namespace {
 
-PairCorrelationOptions pair_options(const SceneConfig& c, const LeesEdwardsBox& box) {
+PairCorrelationOptions pair_options(const SceneConfig& c, const LeesEdwardsBox& box,
+                                    std::int64_t grains) {
   PairCorrelationOptions o;
   // Minimum images are unique below half the smaller side; the servo may shrink H a little.
   o.r_max = 0.49 * std::min(box.length, box.height);
@@ -19,6 +20,7 @@ PairCorrelationOptions pair_options(const SceneConfig& c, const LeesEdwardsBox& 
   o.distance =
       c.analysis.pair_distance == "contact" ? PairDistance::Contact : PairDistance::Centres;
   o.expected_snapshots = c.analysis.snapshots;
+  o.reference_every = reference_interval(grains, c.analysis.snapshots, c.analysis.reference_pairs);
   return o;
 }
 
@@ -33,7 +35,8 @@ std::vector<double> radius_by_id(const Simulation& sim) {
 
 VortexAnalysis::VortexAnalysis(const SceneConfig& config, const LeesEdwardsBox& box_at_start,
                                std::span<const double> radius_by_id)
-    : pair_correlation(pair_options(config, box_at_start)) {
+    : pair_correlation(
+          pair_options(config, box_at_start, static_cast<std::int64_t>(radius_by_id.size()))) {
   if (config.analysis.jamming_threshold == "touching")
     touching_radius_ = std::vector<double>(radius_by_id.begin(), radius_by_id.end());
 }
@@ -147,8 +150,7 @@ void write_msd_arrays(const MsdResult& msd, const UserUnits& units, io::H5mdWrit
 
 void write_vortex_arrays(const VortexAnalysis& vortices, const PairCorrelationResult& g,
                          const UserUnits& units, io::H5mdWriter& writer) {
-  std::vector<double> r(g.bin_centre), all(g.all_pairs.begin(), g.all_pairs.end()),
-      same(g.same_pairs.begin(), g.same_pairs.end());
+  std::vector<double> r(g.bin_centre), same(g.same_pairs.begin(), g.same_pairs.end());
   for (double& v : r) v *= units.length;
   io::AnalysisAttributes a{
       {"self_pairs",
@@ -159,7 +161,12 @@ void write_vortex_arrays(const VortexAnalysis& vortices, const PairCorrelationRe
                                  "the same vortex; l = sum (r + d) g / sum g")}};
   writer.write_analysis_array("pair_correlation/r", r, {r.size()}, a);
   writer.write_analysis_array("pair_correlation/g", g.g, {g.g.size()}, a);
-  writer.write_analysis_array("pair_correlation/all_pairs", all, {all.size()});
+  writer.write_analysis_array(
+      "pair_correlation/all_pairs", g.all_pairs_per_window, {g.all_pairs_per_window.size()},
+      {{"definition", std::string("all pairs per bin over the window's snapshots: the pairs "
+                                  "counted in the reference snapshots times snapshots / "
+                                  "reference_snapshots")},
+       {"reference_snapshots", static_cast<double>(g.reference_snapshots)}});
   writer.write_analysis_array("pair_correlation/same_vortex_pairs", same, {same.size()});
   const auto h = vortices.statistics.size_histogram();
   std::vector<double> hist(std::max<std::size_t>(h.size(), 1), 0.0);  // one entry at least
@@ -218,6 +225,7 @@ void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* 
   summary.set("vortex_pair_distance",
               std::string(o.distance == PairDistance::Contact ? "contact" : "centres"));
   summary.set("vortex_snapshots", vortices->statistics.snapshots());
+  summary.set("vortex_reference_snapshots", g.reference_snapshots);
   summary.set("vortex_count", vortices->statistics.mean_vortex_count());
   summary.set("vortex_fraction_of_grains", vortices->statistics.mean_fraction_in_vortices());
   summary.set("vortex_mean_grains", vortices->statistics.mean_vortex_size());
