@@ -283,3 +283,66 @@ TEST(PairCorrelation, RejectsBadInput) {
 
 }  // namespace
 }  // namespace shearcell
+
+namespace shearcell {
+namespace {
+
+TEST(PairCorrelation, ReferenceSnapshotsKeepTheNearBinsExact) {
+  // Three different snapshots; B counts all pairs beyond 3 d in the first only.
+  std::vector<RandomScene> scenes = {random_scene(900, 31), random_scene(900, 32),
+                                     random_scene(900, 33)};
+  for (RandomScene& s : scenes) s.box.offset = 7.3;  // rows across y meet shifted neighbours
+  PairCorrelationOptions every = options_for(12.0, true);
+  PairCorrelationOptions sparse = every;
+  sparse.reference_every = 1000;
+  sparse.exact_within = 3.0;
+  PairCorrelationAccumulator a(every), b(sparse), first(every);
+  for (const RandomScene& s : scenes) {
+    a.add_snapshot(s.x, s.y, s.box, s.vortices.view());
+    b.add_snapshot(s.x, s.y, s.box, s.vortices.view());
+  }
+  first.add_snapshot(scenes[0].x, scenes[0].y, scenes[0].box, scenes[0].vortices.view());
+  const PairCorrelationResult ra = a.result(), rb = b.result(), r1 = first.result();
+  EXPECT_EQ(rb.reference_snapshots, 1);
+  EXPECT_EQ(ra.reference_snapshots, 3);
+  EXPECT_EQ(rb.same_pairs, ra.same_pairs);
+  for (std::size_t bin = 0; bin < rb.all_pairs.size(); ++bin) {
+    if (bin < 30) {
+      EXPECT_EQ(rb.all_pairs[bin], ra.all_pairs[bin]) << "bin " << bin;
+      EXPECT_EQ(rb.all_pairs_per_window[bin], static_cast<double>(ra.all_pairs[bin]));
+    } else {
+      EXPECT_EQ(rb.all_pairs[bin], r1.all_pairs[bin]) << "bin " << bin;
+      EXPECT_EQ(rb.all_pairs_per_window[bin], 3.0 * static_cast<double>(r1.all_pairs[bin]));
+    }
+  }
+  EXPECT_GT(ra.all_pairs[29], 0);
+}
+
+TEST(PairCorrelation, RepeatedSnapshotGivesTheSameSizeFromOneReference) {
+  const RandomScene s = random_scene(900, 41);
+  PairCorrelationOptions every = options_for(12.0, true);
+  every.expected_snapshots = 20;
+  PairCorrelationOptions sparse = every;
+  sparse.reference_every = 7;
+  sparse.exact_within = 2.0;
+  PairCorrelationAccumulator a(every), b(sparse);
+  for (int k = 0; k < 20; ++k) {
+    a.add_snapshot(s.x, s.y, s.box, s.vortices.view());
+    b.add_snapshot(s.x, s.y, s.box, s.vortices.view());
+  }
+  const PairCorrelationResult ra = a.result(), rb = b.result();
+  EXPECT_EQ(rb.reference_snapshots, 3);  // snapshots 0, 7, 14
+  EXPECT_DOUBLE_EQ(rb.vortex_size, ra.vortex_size);
+  for (std::size_t bin = 0; bin < ra.g.size(); ++bin) EXPECT_DOUBLE_EQ(rb.g[bin], ra.g[bin]);
+}
+
+TEST(PairCorrelation, ReferenceIntervalFollowsThePairBudget) {
+  EXPECT_EQ(reference_interval(400, 100, 5e7), 1);  // 79,800 pairs: every snapshot affordable
+  // 6,546,771 pairs: 7 references affordable, every 15th snapshot (7 of 100).
+  EXPECT_EQ(reference_interval(3619, 100, 5e7), 15);
+  EXPECT_EQ(reference_interval(14600, 100, 5e7), 100);  // one reference at least
+  EXPECT_EQ(reference_interval(14600, 1, 5e7), 1);
+}
+
+}  // namespace
+}  // namespace shearcell

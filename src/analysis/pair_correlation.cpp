@@ -124,6 +124,8 @@ PairCorrelationAccumulator::PairCorrelationAccumulator(const PairCorrelationOpti
     throw std::invalid_argument("g(r): r_max / bin_width must give between 1 and 1e7 bins");
   }
   bins_ = static_cast<std::int32_t>(bins);
+  near_bins_ = static_cast<std::int32_t>(std::clamp(
+      std::floor(std::max(0.0, options.exact_within) / options.bin_width + 1e-9), 0.0, bins));
   const auto blocks = static_cast<std::size_t>(options.blocks);
   block_snapshots_.assign(blocks, 0);
   block_all_.assign(blocks * bins_, 0);
@@ -188,8 +190,21 @@ void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::sp
   std::int64_t* block_all = block_all_.data() + block * bins_;
   std::int64_t* block_same = block_same_.data() + block * bins_;
 
-  // The reference histogram (all pairs) at every reference_every-th snapshot.
-  if (snapshots_ % options_.reference_every == 0) {
+  // All pairs: the full triangle in the reference snapshots (every reference_every-th, and every
+  // snapshot whose cell is too small for the cell list); the pairs closer than the exact range
+  // alone, from a cell list, in the others.
+  const bool cells = near_bins_ > 0 && near_pairs_.build(x, y, box, near_bins_ * binning.bin_width);
+  if (cells && snapshots_ % options_.reference_every != 0) {
+    Binning near = binning;
+    const double near_edge = near_bins_ * options_.bin_width;
+    near.cutoff_squared = std::min(binning.cutoff_squared, near_edge * near_edge);
+    near.last_bin = near_bins_ - 1;
+    near_pairs_.count(x, y, box, [&](double r2) {
+      if (r2 < near.cutoff_squared)
+        ++block_all[std::min(bin_of_squared_distance(r2, near.bin_width, near.inverse_width),
+                             near.last_bin)];
+    });
+  } else {
     int threads = 1;
 #ifdef _OPENMP
     threads = std::max(1, omp_get_max_threads());
@@ -285,8 +300,8 @@ void PairCorrelationAccumulator::summarise(std::size_t first, std::size_t last,
     self_same += block_self_same_[block];
     snapshots += block_snapshots_[block];
   }
-  // The reference histogram is the window's: its pairs per reference snapshot, times the
-  // snapshots of the range. Exact integers when every snapshot is a reference (a S / S).
+  // Near bins: the range's own counts. Beyond: the window's pairs per reference snapshot, times
+  // the snapshots of the range (exact integers when every snapshot is a reference: a S / S).
   std::int64_t references = 0;
   std::vector<std::int64_t> counted(bins_, 0);
   for (std::size_t block = 0; block < block_snapshots_.size(); ++block) {
@@ -294,8 +309,12 @@ void PairCorrelationAccumulator::summarise(std::size_t first, std::size_t last,
     references += block_reference_snapshots_[block];
   }
   all.assign(bins_, 0.0);
+  for (std::int32_t b = 0; b < near_bins_; ++b) {
+    for (std::size_t block = first; block < last; ++block)
+      all[b] += static_cast<double>(block_all_[block * bins_ + b]);
+  }
   if (references == 0) return;
-  for (std::int32_t b = 0; b < bins_; ++b) {
+  for (std::int32_t b = near_bins_; b < bins_; ++b) {
     all[b] = static_cast<double>(counted[b]) * static_cast<double>(snapshots) /
              static_cast<double>(references);
   }
@@ -378,8 +397,12 @@ double PairCorrelationAccumulator::vortex_size(std::span<const double> bin_centr
 void PairCorrelationAccumulator::save(std::map<std::string, std::vector<double>>& reals,
                                       std::map<std::string, std::vector<std::int64_t>>& ints,
                                       const std::string& prefix) const {
-  ints[prefix + "layout"] = {bins_, options_.blocks, options_.expected_snapshots,
-                             options_.self_pairs ? 1 : 0, options_.reference_every};
+  ints[prefix + "layout"] = {bins_,
+                             options_.blocks,
+                             options_.expected_snapshots,
+                             options_.self_pairs ? 1 : 0,
+                             options_.reference_every,
+                             near_bins_};
   // The weight and distance readings change only l's formula, not the counts: not in the layout.
   ints[prefix + "snapshots"] = {snapshots_};
   ints[prefix + "block_snapshots"] = block_snapshots_;
@@ -394,8 +417,12 @@ void PairCorrelationAccumulator::save(std::map<std::string, std::vector<double>>
 void PairCorrelationAccumulator::load(const std::map<std::string, std::vector<double>>& reals,
                                       const std::map<std::string, std::vector<std::int64_t>>& ints,
                                       const std::string& prefix) {
-  const std::vector<std::int64_t> layout = {bins_, options_.blocks, options_.expected_snapshots,
-                                            options_.self_pairs ? 1 : 0, options_.reference_every};
+  const std::vector<std::int64_t> layout = {bins_,
+                                            options_.blocks,
+                                            options_.expected_snapshots,
+                                            options_.self_pairs ? 1 : 0,
+                                            options_.reference_every,
+                                            near_bins_};
   const auto width = reals.find(prefix + "bin_width");
   if (find_ints(ints, prefix + "layout") != layout || width == reals.end() ||
       width->second.size() != 1 || width->second[0] != options_.bin_width) {

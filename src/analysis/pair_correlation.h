@@ -13,11 +13,14 @@
 // - Self pairs (option, default on): a separate r = 0 bin counts each grain with itself, all = 1
 //   per grain, same = 1 if the grain is in a vortex; it enters l with r = 0, i.e. weight (0 + d).
 // - Same-vortex pairs are counted in every snapshot, over the pairs within each vortex (O(sum of
-//   vortex sizes squared)). All pairs, the reference histogram, are counted in every
-//   `reference_every`-th snapshot (the first, then every k-th): a stationary quantity whose counts
-//   per bin are large, so that a few snapshots give it to well below the spread of the same-vortex
-//   counts. The window's reference, all(r) = counted(r) S / R over S snapshots of which R are
-//   references, scales to the snapshots of any range (a block): all_range = counted S_range / R.
+//   vortex sizes squared)). All pairs closer than `exact_within` (rounded down to a bin edge) are
+//   counted in every snapshot too, from a cell list (O(N)), so that the bins near contact, where
+//   the packing's structure and its snapshot-to-snapshot fluctuations are, keep their exact
+//   counts. The bins beyond, the reference histogram, are counted in every `reference_every`-th
+//   snapshot (the first, then every k-th; every snapshot when the cell is too small for the cell
+//   list): a smooth, stationary quantity whose counts per bin are large, so that a few snapshots
+//   give it to well below the spread of the same-vortex counts. There all(r) = counted(r) S_range
+//   / R for a range of S_range snapshots (the window, a block) with R references in the window.
 // - g = same / all per bin, 0 for a bin with no pairs. l is NaN when sum g = 0 (no vortex seen).
 // - Standard error of l: snapshot k falls in block min(B - 1, k B / expected_snapshots) of B
 //   (10) contiguous blocks; l_b from each non-empty block's own g; SE = std(l_b, ddof = 1) /
@@ -31,6 +34,7 @@
 #include <vector>
 
 #include "kernels/lees_edwards.h"
+#include "src/analysis/near_pairs.h"
 #include "src/analysis/vortices.h"
 
 namespace shearcell {
@@ -51,6 +55,7 @@ struct PairCorrelationOptions {
   std::int64_t expected_snapshots = 100;  ///< sets the snapshot blocks of the standard error
   std::int64_t blocks = 10;
   std::int64_t reference_every = 1;  ///< all pairs counted in snapshots 0, k, 2k, ...
+  double exact_within = 0.0;         ///< in d: all pairs closer than this counted in every snapshot
 };
 
 /// The reference interval k that keeps the all-pairs counting within `pair_budget` pair distances
@@ -114,6 +119,7 @@ class PairCorrelationAccumulator {
 
   PairCorrelationOptions options_;
   std::int32_t bins_;
+  std::int32_t near_bins_;  ///< bins counted in every snapshot
 
   // State (checkpointed): per block, per bin.
   std::int64_t snapshots_ = 0;
@@ -128,6 +134,7 @@ class PairCorrelationAccumulator {
   std::vector<std::int32_t> grain_vortex_offsets_;  ///< per grain: its vortices (CSR)
   std::vector<std::int32_t> grain_vortices_;
   std::vector<std::int32_t> stamp_;
+  NearPairCells near_pairs_;
   std::vector<std::int64_t> thread_histograms_;
 };
 

@@ -138,6 +138,9 @@ std::vector<KeySpec> make_keys() {
            "fit MSD = 2 D t for t gamma_dot above this"),
       real(SHEARCELL_KEY(analysis, bin_width), between(0.01, 10), "dr/d",
            "g(r) bin width, in mean diameters"),
+      real(SHEARCELL_KEY(analysis, exact_pairs_within), between(0, 1e6), "r/d",
+           "g(r) counts all the pairs closer than this in every snapshot (a cell list); beyond, "
+           "its all-pairs counts come from the reference snapshots"),
       real(SHEARCELL_KEY(analysis, reference_pairs), between(1, 1e15), "pairs",
            "pair distances g(r)'s all-pairs reference histogram may count over the window: "
            "it is counted in as many evenly spaced snapshots as this allows (one at least)"),

@@ -67,9 +67,10 @@ struct AnalysisConfig {
   bool msd = true;
   bool vortices = true;
   std::int64_t snapshots = 100;
-  double fit_from = 2.0;         ///< fit MSD = 2 D t for t gamma_dot above this
-  double bin_width = 0.1;        ///< g(r) bin width, in d
-  bool self_pairs = true;        ///< g(r) counts a grain with itself (r = 0) when it is in a vortex
+  double fit_from = 2.0;   ///< fit MSD = 2 D t for t gamma_dot above this
+  double bin_width = 0.1;  ///< g(r) bin width, in d
+  bool self_pairs = true;  ///< g(r) counts a grain with itself (r = 0) when it is in a vortex
+  double exact_pairs_within = 6.0;  ///< g(r): all pairs closer than this (d) counted every snapshot
   double reference_pairs = 5e7;  ///< budget of all-pairs distances for g(r)'s reference histogram
   // Readings of the paper's vortex size that it leaves open (docs/reproduction.md compares them).
   std::string jamming_threshold = "all_edges";  ///< "all_edges" or "touching"

@@ -20,6 +20,7 @@ PairCorrelationOptions pair_options(const SceneConfig& c, const LeesEdwardsBox& 
   o.distance =
       c.analysis.pair_distance == "contact" ? PairDistance::Contact : PairDistance::Centres;
   o.expected_snapshots = c.analysis.snapshots;
+  o.exact_within = c.analysis.exact_pairs_within;
   o.reference_every = reference_interval(grains, c.analysis.snapshots, c.analysis.reference_pairs);
   return o;
 }
