@@ -1,8 +1,8 @@
 #pragma once
 // The pairs of grains closer than a range, from a cell list of the Lees–Edwards cell: cells of at
 // least the range on each side, each grain's 3 x 3 neighbourhood, the rows across the y boundary
-// shifted by the offset. Visits each unordered pair (i < j) of neighbouring cells once, so every
-// pair closer than the range is among them; the caller keeps those it wants by r^2.
+// shifted by the offset. Hands each unordered pair (i < j) of neighbouring cells over once, so
+// every pair closer than the range is among them; the caller keeps those it wants by distance.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -42,12 +42,17 @@ class NearPairCells {
     return true;
   }
 
-  /// visit(r2) for each pair i < j in neighbouring cells, r2 the squared minimum-image distance.
+  /// visit(x_i, y_i, xj, yj, count): grain i with `count` (at most kBatch) grains j > i of its
+  /// neighbourhood, their positions gathered contiguously; every such j is handed over once.
+  static constexpr std::size_t kBatch = 256;
   template <class Visit>
   void count(std::span<const double> x, std::span<const double> y, const LeesEdwardsBox& box,
-             Visit&& visit) const {
+             Visit&& visit) {
     const std::size_t n = x.size();
+    batch_x_.resize(kBatch);
+    batch_y_.resize(kBatch);
     for (std::size_t i = 0; i < n; ++i) {
+      std::size_t held = 0;
       const std::int64_t row = cell_of_[i] / columns_;
       for (std::int64_t dr = -1; dr <= 1; ++dr) {
         std::int64_t r = row + dr;
@@ -68,11 +73,16 @@ class NearPairCells {
           for (std::int64_t k = start_[cell]; k < start_[cell + 1]; ++k) {
             const auto j = static_cast<std::size_t>(grains_[k]);
             if (j <= i) continue;
-            const PairSeparation s = separation(box, x[i], y[i], x[j], y[j]);
-            visit(s.dx * s.dx + s.dy * s.dy);
+            batch_x_[held] = x[j];
+            batch_y_[held] = y[j];
+            if (++held == kBatch) {
+              visit(x[i], y[i], batch_x_.data(), batch_y_.data(), held);
+              held = 0;
+            }
           }
         }
       }
+      if (held > 0) visit(x[i], y[i], batch_x_.data(), batch_y_.data(), held);
     }
   }
 
@@ -89,6 +99,7 @@ class NearPairCells {
   double width_ = 1, height_ = 1, range_ = 1;
   std::vector<std::int64_t> cell_of_, start_, cursor_;
   std::vector<std::int32_t> grains_;
+  std::vector<double> batch_x_, batch_y_;
 };
 
 }  // namespace shearcell

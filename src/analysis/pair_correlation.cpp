@@ -56,39 +56,41 @@ struct Binning {
   std::int32_t outside;  ///< histogram slot of the pairs not counted
 };
 
-// Pairs (i, j) for j in (i, n): histogram slot b (the bin), or `outside`. Slots of kCopies
-// interleaved copies, `stride` apart.
-void count_row(const LeesEdwardsBox& box, const double* x, const double* y, std::size_t i,
-               std::size_t n, const Binning& binning, std::int64_t* histogram, std::size_t stride,
-               std::int32_t* index) {
+// Pairs of grain (xi, yi) with the `count` <= kTile grains at xj, yj: histogram slot b (the bin),
+// or `outside`. Slots of kCopies interleaved copies, `stride` apart.
+void count_tile(const LeesEdwardsBox& box, double xi, double yi, const double* __restrict xj,
+                const double* __restrict yj, std::size_t count, const Binning& binning,
+                std::int64_t* histogram, std::size_t stride, std::int32_t* __restrict slot) {
   // Local copies: provably unaliased by the index stores, so they stay in registers and the pair
   // loop vectorises.
   const LeesEdwardsBox cell = box;
+  count = std::min(count, kTile);  // the slot buffer's length
   const double cutoff_squared = binning.cutoff_squared;
   const double bin_width = binning.bin_width;
   const double inverse_width = binning.inverse_width;
   const std::int32_t last_bin = binning.last_bin;
   const std::int32_t outside = binning.outside;
-  const double xi = x[i];
-  const double yi = y[i];
+  for (std::size_t j = 0; j < count; ++j) {
+    const PairSeparation s = separation(cell, xi, yi, xj[j], yj[j]);
+    const double r2 = s.dx * s.dx + s.dy * s.dy;
+    const std::int32_t bin =
+        std::min(bin_of_squared_distance(r2, bin_width, inverse_width), last_bin);
+    slot[j] = r2 < cutoff_squared ? bin : outside;
+  }
+  std::size_t j = 0;
+  for (; j + kCopies <= count; j += kCopies) {
+    for (std::size_t copy = 0; copy < kCopies; ++copy) ++histogram[copy * stride + slot[j + copy]];
+  }
+  for (; j < count; ++j) ++histogram[slot[j]];
+}
+
+// Pairs (i, j) for j in (i, n).
+void count_row(const LeesEdwardsBox& box, const double* x, const double* y, std::size_t i,
+               std::size_t n, const Binning& binning, std::int64_t* histogram, std::size_t stride,
+               std::int32_t* index) {
   for (std::size_t tile_begin = i + 1; tile_begin < n; tile_begin += kTile) {
-    const std::size_t count = std::min(kTile, n - tile_begin);
-    const double* __restrict xj = x + tile_begin;
-    const double* __restrict yj = y + tile_begin;
-    std::int32_t* __restrict slot = index;
-    for (std::size_t j = 0; j < count; ++j) {
-      const PairSeparation s = separation(cell, xi, yi, xj[j], yj[j]);
-      const double r2 = s.dx * s.dx + s.dy * s.dy;
-      const std::int32_t bin =
-          std::min(bin_of_squared_distance(r2, bin_width, inverse_width), last_bin);
-      slot[j] = r2 < cutoff_squared ? bin : outside;
-    }
-    std::size_t j = 0;
-    for (; j + kCopies <= count; j += kCopies) {
-      for (std::size_t copy = 0; copy < kCopies; ++copy)
-        ++histogram[copy * stride + slot[j + copy]];
-    }
-    for (; j < count; ++j) ++histogram[slot[j]];
+    count_tile(box, x[i], y[i], x + tile_begin, y + tile_begin, std::min(kTile, n - tile_begin),
+               binning, histogram, stride, index);
   }
 }
 
@@ -199,11 +201,19 @@ void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::sp
     const double near_edge = near_bins_ * options_.bin_width;
     near.cutoff_squared = std::min(binning.cutoff_squared, near_edge * near_edge);
     near.last_bin = near_bins_ - 1;
-    near_pairs_.count(x, y, box, [&](double r2) {
-      if (r2 < near.cutoff_squared)
-        ++block_all[std::min(bin_of_squared_distance(r2, near.bin_width, near.inverse_width),
-                             near.last_bin)];
-    });
+    near.outside = near_bins_;
+    const std::size_t stride = (static_cast<std::size_t>(near_bins_ + 1) + 7) / 8 * 8;
+    thread_histograms_.assign(kCopies * stride, 0);
+    std::int64_t* histogram = thread_histograms_.data();
+    alignas(64) std::int32_t index[kTile];
+    near_pairs_.count(
+        x, y, box,
+        [&](double xi, double yi, const double* xj, const double* yj, std::size_t count) {
+          count_tile(box, xi, yi, xj, yj, count, near, histogram, stride, index);
+        });
+    for (std::size_t copy = 0; copy < kCopies; ++copy) {
+      for (std::int32_t b = 0; b < near_bins_; ++b) block_all[b] += histogram[copy * stride + b];
+    }
   } else {
     int threads = 1;
 #ifdef _OPENMP

@@ -144,6 +144,14 @@ std::vector<KeySpec> make_keys() {
       real(SHEARCELL_KEY(analysis, reference_pairs), between(1, 1e15), "pairs",
            "pair distances g(r)'s all-pairs reference histogram may count over the window: "
            "it is counted in as many evenly spaced snapshots as this allows (one at least)"),
+      boolean(SHEARCELL_KEY(analysis, tracking),
+              "track the vortices from frame to frame during the run (lifetime, rotation, drift, "
+              "the grains' random-walk steps)"),
+      real(SHEARCELL_KEY(analysis, track_interval), between(1e-4, 1e3), "strain",
+           "strain between the frames whose vortices are tracked"),
+      real(SHEARCELL_KEY(analysis, track_overlap), above_up_to(0, 1), "fraction",
+           "a vortex continues the previous frame's vortex it shares most grains with when they "
+           "are at least this fraction of its grains"),
       boolean(SHEARCELL_KEY(analysis, self_pairs),
               "g(r) counts a grain with itself (r = 0) when it is in a vortex"),
       choice(SHEARCELL_KEY(analysis, jamming_threshold), {"all_edges", "touching"},

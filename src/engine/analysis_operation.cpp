@@ -4,7 +4,7 @@ namespace shearcell {
 
 void AnalysisOperation::start(const RunContext& run) {
   const AnalysisConfig& c = run.scene.config.analysis;
-  if (!c.msd && !c.vortices) return;
+  if (!c.msd && !c.vortices && !c.tracking) return;
   analysis_ = std::make_unique<OnlineAnalysis>(run.scene, run.sim);
   analysis_->start(run.sim);
 }

@@ -55,6 +55,31 @@ void VortexAnalysis::add(std::span<const double> x, std::span<const double> y,
   label_frames.push_back(frame);
 }
 
+VortexTrackOptions track_options(const SceneConfig& c) {
+  VortexTrackOptions o;
+  o.interval = c.analysis.track_interval;
+  o.overlap = c.analysis.track_overlap;
+  o.expected_frames =
+      static_cast<std::int64_t>(std::floor(c.run.measure_strain / o.interval + 1e-9)) + 1;
+  return o;
+}
+
+VortexTrackAnalysis::VortexTrackAnalysis(const SceneConfig& config,
+                                         std::span<const double> radius_by_id)
+    : tracker(radius_by_id.size(), track_options(config)) {
+  if (config.analysis.jamming_threshold == "touching")
+    touching_radius_ = std::vector<double>(radius_by_id.begin(), radius_by_id.end());
+}
+
+void VortexTrackAnalysis::add(std::span<const double> x, std::span<const double> y,
+                              std::span<const double> vx, std::span<const double> vy,
+                              std::span<const double> displacement_y, const LeesEdwardsBox& box) {
+  const PeriodicTriangulation& t = delaunay_.triangulate(x, y, box);
+  detector_.detect(x, y, vx, vy, box, t, touching_radius_);
+  tracker.add_frame(x, y, vx, vy, displacement_y, box, detector_.vortex_sets(),
+                    detector_.grain_label());
+}
+
 OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim)
     : scene_(scene), sim_(sim) {
   const SceneConfig& c = scene.config;
@@ -70,6 +95,7 @@ OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim)
   start_box_ = sim.box;
   if (c.analysis.vortices)
     vortices_ = std::make_unique<VortexAnalysis>(c, start_box_, radius_by_id(sim));
+  if (c.analysis.tracking) tracks_ = std::make_unique<VortexTrackAnalysis>(c, radius_by_id(sim));
 }
 
 void OnlineAnalysis::start(const Simulation& sim) {
@@ -77,6 +103,7 @@ void OnlineAnalysis::start(const Simulation& sim) {
   start_step_ = sim.step;
   start_strain_ = sim.strain;
   next_snapshot_ = 0;
+  next_track_frame_ = 0;
   const auto seed = static_cast<std::uint64_t>(c.run.seed);
   if (c.output.frame_interval && *c.output.frame_interval > 0) {
     const auto frames = frame_strains(c.run.measure_strain, *c.output.frame_interval);
@@ -111,10 +138,23 @@ void OnlineAnalysis::after_step(const Simulation& sim) {
     ThreadTeam::shared().park();  // the analyses run OpenMP regions (thread_team.h)
     msd_->add_sample(static_cast<double>(since / scene_.msd_steps) * interval, dy_);
   }
+  bool gathered = false;
+  if (tracks_) {
+    const double interval = tracks_->tracker.options().interval;
+    while (sim.strain >= start_strain_ + static_cast<double>(next_track_frame_) * interval) {
+      if (!gathered) {
+        gather_by_id(sim);
+        gather_in_id_order(sim.grains, sim.grains.displacement_y, dy_);
+      }
+      gathered = true;
+      ThreadTeam::shared().park();
+      tracks_->add(x_, y_, vx_, vy_, dy_, sim.box);
+      ++next_track_frame_;
+    }
+  }
   if (!vortices_) return;
   // The driver writes a frame at the first step whose strain reaches the frame strain; the same
   // rule here makes a snapshot coincide with its frame.
-  bool gathered = false;
   while (next_snapshot_ < static_cast<std::int64_t>(snapshot_strains_.size()) &&
          sim.strain >= start_strain_ + snapshot_strains_[next_snapshot_]) {
     if (!gathered) gather_by_id(sim);
@@ -129,6 +169,79 @@ void OnlineAnalysis::report(io::SummaryJson& summary, io::H5mdWriter& writer) co
   std::optional<MsdResult> msd;
   if (msd_) msd = msd_->result();
   report_analysis(msd, vortices_.get(), scene_.shear_rate, scene_.units, summary, &writer);
+  if (tracks_) report_tracks(*tracks_, scene_.shear_rate, scene_.units, summary, &writer);
+}
+
+void report_tracks(const VortexTrackAnalysis& tracks, double shear_rate, const UserUnits& units,
+                   io::SummaryJson& summary, io::H5mdWriter* writer) {
+  const VortexTracker& tracker = tracks.tracker;
+  const VortexTrackResult r = tracker.result();
+  const double per_strain = r.strain_covered > 0 ? 1.0 / r.strain_covered : NAN;
+  summary.set("vortex_track_interval", tracker.options().interval);
+  summary.set("vortex_track_overlap", tracker.options().overlap);
+  summary.set("vortex_track_frames", r.frames);
+  summary.set("vortex_tracks", r.tracks);
+  summary.set("vortex_lifetime_estimator", std::string("kaplan_meier_mean_restricted_to_longest"));
+  summary.set("vortex_lifetime", r.lifetime);  // strain
+  summary.set("vortex_lifetime_err", r.lifetime_err);
+  summary.set("vortex_lifetime_ti", r.lifetime / shear_rate);  // t_i
+  summary.set("vortex_lifetime_ti_err", r.lifetime_err / shear_rate);
+  summary.set("vortex_lifetime_completed", r.completed_lifetime);
+  summary.set("vortex_lifetime_completed_err", r.completed_lifetime_err);
+  summary.set("vortex_lifetime_tracks", r.lifetime_tracks);
+  summary.set("vortex_lifetime_censored_fraction", r.censored_fraction);
+  summary.set("vortex_births_per_strain", static_cast<double>(r.births) * per_strain);
+  summary.set("vortex_deaths_per_strain", static_cast<double>(r.deaths) * per_strain);
+  summary.set("vortex_merges_per_strain", static_cast<double>(r.merges) * per_strain);
+  summary.set("vortex_splits_per_strain", static_cast<double>(r.splits) * per_strain);
+  summary.set("vortex_rotation_over_shear_rate", r.rotation_rate / shear_rate);
+  summary.set("vortex_rotation_over_shear_rate_err", r.rotation_rate_err / shear_rate);
+  summary.set("vortex_drift_over_d_shear_rate", r.drift_speed / shear_rate);
+  summary.set("vortex_drift_over_d_shear_rate_err", r.drift_speed_err / shear_rate);
+  summary.set("vortex_step", r.step_rms);  // s / d
+  summary.set("vortex_step_err", r.step_rms_err);
+  summary.set("vortex_step_count", r.steps);
+  if (!writer) return;
+  std::vector<double> rows = tracker.observations();
+  const std::size_t columns = VortexTracker::kObservationColumns;
+  const std::size_t observations = rows.size() / columns;
+  for (std::size_t k = 0; k < observations; ++k) {
+    double* row = rows.data() + k * columns;
+    row[3] *= units.length;
+    row[4] *= units.length;
+    row[5] *= units.velocity();
+    row[6] *= units.velocity();
+    row[7] /= units.time;
+  }
+  if (observations > 0) {
+    writer->write_analysis_array(
+        "vortex_tracks/observations", rows, {observations, columns},
+        {{"columns", std::string("track, frame, grains, centre_x, centre_y, drift_vx, drift_vy, "
+                                 "rotation_rate")},
+         {"definition",
+          std::string("per vortex and tracking frame (every track_interval strain from the "
+                      "start of the window): its track, its size, its centre of mass, the "
+                      "centre's velocity minus the mean flow there, and its least-squares rigid "
+                      "rotation rate about the centre (counter-clockwise positive; the mean "
+                      "flow's is -gamma_dot / 2); user units")},
+         {"track_interval_strain", tracker.options().interval}});
+  }
+  const std::vector<std::int64_t> table = tracker.track_table();
+  if (!table.empty()) {
+    writer->write_analysis_integers(
+        "vortex_tracks/tracks", table, {table.size() / 4, 4},
+        {{"columns", std::string("first_frame, last_frame, present_in_first_frame, "
+                                 "alive_in_last_frame")}});
+  }
+  std::vector<double> steps = tracker.steps();
+  for (double& v : steps) v *= units.length;
+  if (!steps.empty()) {
+    writer->write_analysis_array(
+        "vortex_tracks/steps", steps, {steps.size()},
+        {{"definition", std::string("per completed stay of a grain in one vortex track: its own "
+                                    "y displacement from the first frame of the stay to the "
+                                    "last; user length")}});
+  }
 }
 
 namespace {

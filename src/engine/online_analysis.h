@@ -9,6 +9,7 @@
 #include "src/analysis/delaunay.h"
 #include "src/analysis/msd.h"
 #include "src/analysis/pair_correlation.h"
+#include "src/analysis/vortex_tracks.h"
 #include "src/analysis/vortices.h"
 #include "src/engine/scene.h"
 #include "src/engine/simulation.h"
@@ -41,6 +42,26 @@ class VortexAnalysis {
   VortexDetector detector_;
   std::vector<double> touching_radius_;  ///< by id; empty: the threshold is over all edges
 };
+
+/// The vortex tracks: the vortices of a frame every analysis.track_interval strain, detected as
+/// the snapshots' are, into the tracker.
+class VortexTrackAnalysis {
+ public:
+  VortexTrackAnalysis(const SceneConfig& config, std::span<const double> radius_by_id);
+  void add(std::span<const double> x, std::span<const double> y, std::span<const double> vx,
+           std::span<const double> vy, std::span<const double> displacement_y,
+           const LeesEdwardsBox& box);
+  VortexTracker tracker;
+
+ private:
+  PeriodicDelaunay delaunay_;
+  VortexDetector detector_;
+  std::vector<double> touching_radius_;  ///< by id; empty: the threshold is over all edges
+};
+
+/// The tracks' summary keys and /analysis/vortex_tracks arrays.
+void report_tracks(const VortexTrackAnalysis& tracks, double shear_rate, const UserUnits& units,
+                   io::SummaryJson& summary, io::H5mdWriter* writer);
 
 /// The grains' radii (d) in id order.
 std::vector<double> radius_by_id(const Simulation& sim);
@@ -93,6 +114,15 @@ class OnlineAnalysis {
       a.integers("analysis/vortices/label_steps", vortices_->label_steps);
       a.integers("analysis/vortices/label_frames", vortices_->label_frames);
     }
+    a.integer("analysis/next_track_frame", next_track_frame_);
+    if constexpr (A::kLoading) {
+      if (tracks_) {
+        tracks_ = std::make_unique<VortexTrackAnalysis>(scene_.config, radius_by_id(sim_));
+        tracks_->tracker.load(a.data()->reals, a.data()->integers, "analysis/tracks/");
+      }
+    } else {
+      if (tracks_) tracks_->tracker.save(a.data()->reals, a.data()->integers, "analysis/tracks/");
+    }
   }
 
  private:
@@ -101,6 +131,8 @@ class OnlineAnalysis {
   const Simulation& sim_;
   std::optional<MsdAccumulator> msd_;
   std::unique_ptr<VortexAnalysis> vortices_;
+  std::unique_ptr<VortexTrackAnalysis> tracks_;
+  std::int64_t next_track_frame_ = 0;
   std::int64_t start_step_ = 0;
   double start_strain_ = 0;
   LeesEdwardsBox start_box_;

@@ -80,10 +80,10 @@ Scene resolve_scene(const SceneConfig& config) {
   sp.dt = config.run.timestep * s.shortest_contact;
   sp.skin = config.neighbor.skin;
   sp.sort_interval = config.neighbor.sort_interval;
-  // Only the MSD and the saved frames read each grain's own y motion: a run with neither (a speed
-  // benchmark, a rheology run) does not pay for it.
-  sp.track_displacement_y =
-      config.analysis.msd || (config.output.frame_interval && *config.output.frame_interval > 0);
+  // Only the MSD, the vortex tracks (the grains' steps) and the saved frames read each grain's own
+  // y motion: a run with none of them (a speed benchmark, a rheology run) does not pay for it.
+  sp.track_displacement_y = config.analysis.msd || config.analysis.tracking ||
+                            (config.output.frame_interval && *config.output.frame_interval > 0);
   // Nothing the run driver writes or measures reads a single pair's force.
   sp.store_pair_forces = false;
   // Ten stress samples per contact duration feed the servo filter.
