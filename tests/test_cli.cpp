@@ -220,6 +220,43 @@ TEST(Cli, RestartIsBitIdentical) {
   ASSERT_NO_FATAL_FAILURE(check_restart_is_bit_identical("restart", kTinyScene));
 }
 
+// The vortex tracker is checkpointed: tracks, stays and the last frame's vortices continue.
+TEST(Cli, RestartWithVortexTracksIsBitIdentical) {
+  ASSERT_NO_FATAL_FAILURE(check_restart_is_bit_identical(
+      "restart_tracks", std::string(kTinyScene) + "tracking = true\ntrack_interval = 0.01\n"));
+}
+
+// A quick run with tracking on writes the lifetime, rotation and step keys, each with its error.
+TEST(Cli, VortexTracksWriteTheirKeysWithErrors) {
+  const auto dir = fresh_directory("tracks");
+  const testing::RemoveOnExit cleanup(dir);
+  write_text(dir / "scene.toml",
+             std::string(kTinyScene) + "tracking = true\ntrack_interval = 0.01\n");
+  const auto r = shearcell(
+      "run '" + (dir / "scene.toml").string() + "' --out '" + (dir / "out").string() + "' --quiet",
+      dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto s = io::SummaryJson::read_numbers(dir / "out" / "summary.json");
+  for (const char* key :
+       {"vortex_lifetime", "vortex_lifetime_ti", "vortex_rotation_over_shear_rate", "vortex_step",
+        "vortex_drift_over_d_shear_rate"}) {
+    ASSERT_TRUE(s.count(key)) << key;
+    ASSERT_TRUE(s.count(std::string(key) + "_err")) << key;
+    EXPECT_TRUE(std::isfinite(s.at(key))) << key;
+    EXPECT_TRUE(std::isfinite(s.at(std::string(key) + "_err"))) << key;
+    EXPECT_GT(s.at(std::string(key) + "_err"), 0.0) << key;
+  }
+  EXPECT_GT(s.at("vortex_lifetime"), 0.0);
+  EXPECT_NEAR(s.at("vortex_lifetime_ti"), s.at("vortex_lifetime") / s.at("shear_rate"), 1e-9);
+  EXPECT_EQ(s.at("vortex_track_frames"), 61);  // 0.6 strain every 0.01, both ends
+  for (const char* key : {"vortex_merges_per_strain", "vortex_splits_per_strain",
+                          "vortex_lifetime_censored_fraction", "vortex_lifetime_completed"})
+    EXPECT_TRUE(s.count(key)) << key;
+  const io::H5mdReader reader(dir / "out" / "run.h5");
+  EXPECT_TRUE(reader.has_analysis_array("vortex_tracks/observations"));
+  EXPECT_TRUE(reader.has_analysis_array("vortex_tracks/tracks"));
+}
+
 // A frictionless list carries each pair's contact distance, which a checkpoint does not hold: the
 // load derives it again (NeighborList::index_pairs).
 TEST(Cli, FrictionlessRestartIsBitIdentical) {
@@ -248,6 +285,8 @@ frame_interval = 0.05
 [analysis]
 snapshots = 2
 fit_from = 0.02
+tracking = true
+track_interval = 0.02
 )");
   const std::string scene = "'" + (dir / "scene.toml").string() + "'";
   for (int threads : {1, 2, 3, 0}) {
