@@ -1,7 +1,7 @@
 // Analysis costs at the paper's largest size (~14,600 grains, H/d ~ 120): vortex detection per
-// snapshot (budget ~2 ms on one core), g(r) accumulation per snapshot on 1 and 2 threads (budget:
-// 100 snapshots in 30 s on 2 cores), and MSD add_sample (mean over a full window, and the worst
-// sample, which completes every lag).
+// snapshot (budget ~2 ms on one core), g(r) accumulation per reference snapshot (all pairs) on 1
+// and 2 threads and per snapshot between references (pairs within 6 d), and MSD add_sample (mean
+// over a full window, and the worst sample, which completes every lag).
 //
 // The packing is a shaken triangular lattice of 122 x 120 grains in a Lees–Edwards cell with a
 // whole-spacing offset, so its triangulation can be built by hand (this keeps the Delaunay cost
@@ -132,6 +132,29 @@ void BM_PairCorrelationSnapshot(benchmark::State& state) {
 BENCHMARK(BM_PairCorrelationSnapshot)
     ->Arg(1)
     ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Repetitions(5);
+
+// A snapshot between references: the same-vortex pairs and the all-pairs counts within the
+// exact range (6 d, from the cell list) only, as the online analysis does for most snapshots.
+void BM_PairCorrelationNearSnapshot(benchmark::State& state) {
+  const Scene& s = scene();
+  VortexDetector detector;
+  detector.detect(s.x, s.y, s.vx, s.vy, s.box, s.triangulation);
+  PairCorrelationOptions options;
+  options.r_max = 0.5 * std::min(s.box.length, s.box.height);
+  options.exact_within = 6.0;
+  options.reference_every = std::int64_t{1} << 40;
+  options.expected_snapshots = std::int64_t{1} << 40;
+  PairCorrelationAccumulator accumulator(options);
+  set_threads(1);
+  accumulator.add_snapshot(s.x, s.y, s.box, detector.vortex_sets());  // the one reference
+  for (auto _ : state) {
+    accumulator.add_snapshot(s.x, s.y, s.box, detector.vortex_sets());
+  }
+}
+BENCHMARK(BM_PairCorrelationNearSnapshot)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Repetitions(5);
