@@ -70,16 +70,17 @@ struct AnalysisConfig {
   double fit_from = 2.0;   ///< fit MSD = 2 D t for t gamma_dot above this
   double bin_width = 0.1;  ///< g(r) bin width, in d
   bool self_pairs = true;  ///< g(r) counts a grain with itself (r = 0) when it is in a vortex
-  double exact_pairs_within = 6.0;  ///< g(r): all pairs closer than this (d) counted every snapshot
-  double reference_pairs = 5e7;
-  bool tracking = false;         ///< vortex tracks (lifetime, rotation, random-walk steps)
-  double track_interval = 0.05;  ///< strain between tracking frames
-  double track_overlap = 0.5;  ///< fraction of a vortex's grains a frame-to-frame link needs  ///<
-                               ///< budget of all-pairs distances for g(r)'s reference histogram
   // Readings of the paper's vortex size that it leaves open (docs/reproduction.md compares them).
   std::string jamming_threshold = "all_edges";  ///< "all_edges" or "touching"
   std::string pair_weight = "probability";      ///< "probability" or "count"
   std::string pair_distance = "centres";        ///< "centres" or "contact"
+  /// g(r): all pairs closer than this (d) are counted in every snapshot.
+  double exact_pairs_within = 6.0;
+  /// g(r): the pair distances its all-pairs reference histogram may count over the window.
+  double reference_pairs = 5e7;
+  bool tracking = false;         ///< vortex tracks (lifetime, rotation, random-walk steps)
+  double track_interval = 0.05;  ///< strain between tracking frames
+  double track_overlap = 0.5;    ///< fraction of a vortex's grains a frame-to-frame link needs
 };
 
 struct SceneConfig {
