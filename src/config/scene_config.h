@@ -74,6 +74,13 @@ struct AnalysisConfig {
   std::string jamming_threshold = "all_edges";  ///< "all_edges" or "touching"
   std::string pair_weight = "probability";      ///< "probability" or "count"
   std::string pair_distance = "centres";        ///< "centres" or "contact"
+  /// g(r): all pairs closer than this (d) are counted in every snapshot.
+  double exact_pairs_within = 6.0;
+  /// g(r): the pair distances its all-pairs reference histogram may count over the window.
+  double reference_pairs = 5e7;
+  bool tracking = false;         ///< vortex tracks (lifetime, rotation, random-walk steps)
+  double track_interval = 0.05;  ///< strain between tracking frames
+  double track_overlap = 0.5;    ///< fraction of a vortex's grains a frame-to-frame link needs
 };
 
 struct SceneConfig {
