@@ -272,10 +272,16 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("r"), py::arg("g"), py::arg("self_g"));
 
+  m.def("reference_interval", &reference_interval, py::arg("grains"), py::arg("snapshots"),
+        py::arg("pair_budget"));
+
   py::class_<PairCorrelationBinding>(m, "PairCorrelation")
       .def(py::init([](double r_max, double bin_width, bool self_pairs, const std::string& weight,
                        const std::string& distance, std::int64_t expected_snapshots,
-                       std::int64_t blocks) {
+                       std::int64_t blocks, double exact_within, std::int64_t reference_every) {
+             if (!(exact_within >= 0))
+               throw std::invalid_argument("exact_pairs_within: must be >= 0");
+             if (reference_every < 1) throw std::invalid_argument("reference_every: must be >= 1");
              PairCorrelationOptions o;
              o.r_max = r_max;
              o.bin_width = bin_width;
@@ -284,10 +290,13 @@ PYBIND11_MODULE(_core, m) {
              o.distance = parse_distance(distance);
              o.expected_snapshots = expected_snapshots;
              o.blocks = blocks;
+             o.exact_within = exact_within;
+             o.reference_every = reference_every;
              return PairCorrelationBinding(o);
            }),
            py::arg("r_max"), py::arg("bin_width"), py::arg("self_pairs"), py::arg("pair_weight"),
-           py::arg("pair_distance"), py::arg("expected_snapshots"), py::arg("blocks"))
+           py::arg("pair_distance"), py::arg("expected_snapshots"), py::arg("blocks"),
+           py::arg("exact_within"), py::arg("reference_every"))
       .def("add_snapshot", &PairCorrelationBinding::add_snapshot, py::arg("positions"),
            py::arg("length"), py::arg("height"), py::arg("offset"), py::arg("vortex_offsets"),
            py::arg("vortex_grains"))

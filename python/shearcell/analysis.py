@@ -163,7 +163,8 @@ class PairCorrelation:
 def pair_correlation(snapshots: Iterable, *, diameter: float = 1.0, r_max: float | None = None,
                      bin_width: float = 0.1, self_pairs: bool = True,
                      pair_weight: str = "probability", pair_distance: str = "centres",
-                     expected_snapshots: int | None = None, blocks: int = 10) -> PairCorrelation:
+                     expected_snapshots: int | None = None, blocks: int = 10,
+                     exact_pairs_within: float = 6.0, reference_pairs: float = 5e7) -> PairCorrelation:
     """g(r) and l over snapshots, each ``(positions, box, offset, vortices)`` with ``vortices`` a
     VortexSnapshot (or a list of grain-index arrays, one per vortex).
 
@@ -172,6 +173,9 @@ def pair_correlation(snapshots: Iterable, *, diameter: float = 1.0, r_max: float
     bin_width (in diameters), self_pairs, pair_weight ("probability" | "count"), pair_distance
     ("centres" | "contact"): as the engine's ``analysis.*`` keys, with their defaults.
     expected_snapshots: sets the snapshot blocks of the standard error (default: the number given).
+    exact_pairs_within (in diameters), reference_pairs: as ``analysis.exact_pairs_within`` and
+    ``analysis.reference_pairs``: pairs closer than the first are counted in every snapshot, the rest
+    in reference snapshots spread so that about ``reference_pairs`` pair distances are computed.
     """
     _choice("pair_weight", pair_weight, PAIR_WEIGHTS)
     _choice("pair_distance", pair_distance, PAIR_DISTANCES)
@@ -183,9 +187,12 @@ def pair_correlation(snapshots: Iterable, *, diameter: float = 1.0, r_max: float
     first_length, first_height = _box(snapshots[0][1])
     if r_max is None:
         r_max = 0.49 * min(first_length, first_height)
+    expected = int(expected_snapshots if expected_snapshots is not None else len(snapshots))
+    grains = len(_points("positions", snapshots[0][0]))
     accumulator = core().PairCorrelation(
         float(r_max) / diameter, float(bin_width), bool(self_pairs), pair_weight, pair_distance,
-        int(expected_snapshots if expected_snapshots is not None else len(snapshots)), int(blocks))
+        expected, int(blocks), float(exact_pairs_within),
+        int(core().reference_interval(grains, expected, float(reference_pairs))))
     for positions, box, offset, found in snapshots:
         length, height = _box(box)
         sets = found.sets if isinstance(found, VortexSnapshot) else [np.asarray(s) for s in found]
