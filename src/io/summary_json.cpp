@@ -68,7 +68,9 @@ const SummaryJson::Value* SummaryJson::find(std::string_view key) const {
 std::string SummaryJson::to_string() const {
   using Json = nlohmann::ordered_json;
   Json object = Json::object();  // keeps keys in insertion order
-  for (const auto& [key, value] : entries_) {
+  for (const auto& entry : entries_) {
+    // (No structured binding here: clang 14 cannot capture one in a lambda.)
+    const std::string& key = entry.first;
     std::visit(
         [&](const auto& held) {
           if constexpr (std::is_same_v<std::decay_t<decltype(held)>, double>) {
@@ -77,7 +79,7 @@ std::string SummaryJson::to_string() const {
             object[key] = held;
           }
         },
-        value);
+        entry.second);
   }
   // Indent 2: one key per line. Bytes that are not UTF-8 become U+FFFD rather than an exception,
   // so a stray byte in a string cannot cost the summary at the end of a run.
