@@ -17,7 +17,7 @@
 
 #include "bench/bench_scene.h"
 #include "kernels/integrate.h"
-#include "kernels/pair_forces.h"
+#include "kernels/pair_loop.h"
 #include "src/engine/kernel_arguments.h"
 #include "src/engine/parallel_passes.h"
 #include "src/engine/thread_team.h"

@@ -58,13 +58,4 @@ struct ContactParameters {
   double damping_ratio = 0.0;           ///< zeta, solved so that the clipped law restitutes e
 };
 
-/// Compile-time selection of the effects a scene pays for. A frictionless law carries no tangential
-/// spring, no tangential force and no rotation: the pair loop and integrator drop those arrays.
-struct FrictionalLaw {
-  static constexpr bool kFriction = true;
-};
-struct FrictionlessLaw {
-  static constexpr bool kFriction = false;
-};
-
 }  // namespace shearcell

@@ -5,7 +5,7 @@
 // (v(n), used for sampled kinetic stress), kicks to v(n + 1/2), drifts, applies the affine cell
 // deformation of the servo, brings grains back into the Lees–Edwards cell and accumulates the
 // displacements the skin test and the MSD need. One read and one write of every grain array per
-// step, plus the grain view the next pair pass reads (pair_forces.h). The velocity estimate v~ is
+// step, plus the grain view the next pair pass reads (grain_view.h). The velocity estimate v~ is
 // written to the view only: the grain arrays' copy of it is refreshed from the view when a reader
 // needs it (Simulation::sync_velocity_estimates), which saves three of the pass's eleven array
 // writes.
@@ -22,13 +22,14 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "kernels/grain_view.h"
 #include "kernels/lees_edwards.h"
-#include "kernels/pair_forces.h"
+#include "kernels/segment_sums.h"
 
 namespace shearcell {
 
 struct GrainPassInput {
-  // Pair forces: each grain's sum over the pairs within its force segment (pair_forces.h,
+  // Pair forces: each grain's sum over the pairs within its force segment (segment_sums.h,
   // SegmentSums), and the list of the other ("far") pairs' j terms, sorted by grain then pair:
   // entry k adds far record far_slot[k] (kFarRecord doubles: F_x, F_y[, F_t]) to far_grain[k].
   // A frictional pass adds the far terms to the near sums in place, so that afterwards they hold
@@ -58,7 +59,7 @@ struct GrainPassState {
   /// Each grain's own accumulated y motion (for the MSD and saved frames); null: not tracked, for
   /// a run that needs neither (the pass then skips that array).
   double* __restrict displacement_y;
-  /// The grain view the next pair pass reads (pair_forces.h), written as grains move: positions,
+  /// The grain view the next pair pass reads (grain_view.h), written as grains move: positions,
   /// the v(n + 1) estimate (held nowhere else) and radii.
   double* __restrict view;
 };

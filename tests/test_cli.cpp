@@ -7,7 +7,7 @@
 #include <map>
 
 #include "cli_helpers.h"
-#include "kernels/pair_forces.h"
+#include "kernels/segment_sums.h"
 #include "src/engine/run_driver.h"
 #include "src/io/checkpoint_file.h"
 #include "src/io/h5md_writer.h"

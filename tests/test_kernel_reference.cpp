@@ -17,8 +17,11 @@
 #include <vector>
 
 #include "engine_fixtures.h"
+#include "kernels/grain_view.h"
 #include "kernels/integrate.h"
-#include "kernels/pair_forces.h"
+#include "kernels/pair_loop.h"
+#include "kernels/pair_pass.h"
+#include "kernels/segment_sums.h"
 #include "src/engine/kernel_arguments.h"
 #include "src/engine/parallel_passes.h"
 

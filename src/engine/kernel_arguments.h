@@ -3,7 +3,8 @@
 // arrays each pass reads and writes, for the step itself, the benchmarks and the kernel tests.
 // Call after any resize of the arrays involved (the records hold raw pointers).
 #include "kernels/integrate.h"
-#include "kernels/pair_forces.h"
+#include "kernels/pair_loop.h"
+#include "kernels/segment_sums.h"
 #include "src/core/grains.h"
 #include "src/engine/neighbor_list.h"
 

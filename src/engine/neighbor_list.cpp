@@ -7,8 +7,8 @@
 #include <string>
 #include <utility>
 
-#include "kernels/pair_forces.h"
 #include "kernels/range_split.h"
+#include "kernels/segment_sums.h"
 #include "src/core/errors.h"
 #include "src/engine/thread_team.h"
 

@@ -2,7 +2,7 @@
 // Half Verlet list with a skin, built from a cell grid, stored flat: pair p joins grains
 // pair_i[p] < pair_j[p] (slots), rows of equal i are contiguous, and each pair's contact history
 // (the tangential spring) lives beside it so that it streams with it. Beside the grains: each
-// grain's sum of the terms of the pairs within its force segment (pair_forces.h, kForceSegment),
+// grain's sum of the terms of the pairs within its force segment (segment_sums.h, kForceSegment),
 // written by the pair pass; the forces of the pairs whose j lies in another segment than i, one
 // record each (`far_force`), and their index by j (`far_grain`, `far_slot`). Per-pair forces are
 // kept only on request (`store_pair_forces`): the step itself sums them while they are in cache.
@@ -15,7 +15,7 @@
 #include "kernels/cell_grid.h"
 #include "kernels/contact_law.h"
 #include "kernels/lees_edwards.h"
-#include "kernels/pair_forces.h"
+#include "kernels/segment_sums.h"
 #include "src/core/aligned_vector.h"
 #include "src/core/grains.h"
 
@@ -93,7 +93,7 @@ class NeighborList {
   /// The sizes the near sums and far records must have for this list (a check of loaded ones).
   bool force_sums_fit(std::size_t grain_count) const;
 
-  /// The grains as the pair pass reads them (pair_forces.h, GrainView): engine scratch, written
+  /// The grains as the pair pass reads them (grain_view.h, GrainView): engine scratch, written
   /// by the grain pass and refreshed before any other pair pass.
   AlignedVector<double> grain_view;
 

@@ -5,7 +5,7 @@
 // kernel tests call these same functions.
 //
 // Every result is independent of the thread count and of which thread ran which unit: the pair
-// forces and the per-grain sums have one writer and a fixed order (pair_forces.h), and the
+// forces and the per-grain sums have one writer and a fixed order (segment_sums.h), and the
 // reductions (contact virial, kinetic sums) are formed per unit and summed here in unit order.
 // So runs under the normal-stress servo, which feeds the virial back into H, are bit-identical
 // for any thread count as well.
@@ -14,11 +14,13 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "kernels/integrate.h"
-#include "kernels/pair_forces.h"
+#include "kernels/pair_pass.h"
 #include "kernels/range_split.h"
+#include "kernels/segment_sums.h"
 #include "src/core/aligned_vector.h"
 #include "src/engine/thread_team.h"
 #include "src/engine/work_shares.h"
@@ -70,6 +72,32 @@ void run_shares(WorkShares& shares, int threads, const Work& work) {
 /// every unit starts its SIMD loops on an aligned grain).
 inline constexpr std::size_t kGrainUnit = detail::kGrainBlock;
 static_assert(kGrainUnit % 16 == 0);
+
+/// Thread t's share of the force segments of `grain_count` grains: [first, last), with the
+/// boundaries placed so that each share holds about the same number of pairs.
+inline std::pair<std::size_t, std::size_t> segment_share(const std::int64_t* row_start,
+                                                         std::size_t grain_count, int t,
+                                                         int threads) {
+  const std::size_t segments = force_segment_count(grain_count);
+  const std::int64_t pairs = row_start[grain_count];
+  // The first segment whose first pair is at or past the share's target pair.
+  auto boundary = [&](int k) -> std::size_t {
+    if (k <= 0) return 0;
+    if (k >= threads) return segments;
+    const auto target =
+        static_cast<std::int64_t>(split_point(static_cast<std::size_t>(pairs), k, threads));
+    std::size_t lo = 0, hi = segments;
+    while (lo < hi) {
+      const std::size_t mid = (lo + hi) / 2;
+      if (row_start[mid * kForceSegment] < target)
+        lo = mid + 1;
+      else
+        hi = mid;
+    }
+    return lo;
+  };
+  return {boundary(t), boundary(t + 1)};
+}
 
 /// The pair pass: every force segment's pair forces and near sums; the contact sums of a sampled
 /// step. The shares start balanced by pair count (segment_share).

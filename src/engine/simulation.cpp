@@ -8,8 +8,9 @@
 #include <stdexcept>
 #include <vector>
 
+#include "kernels/grain_view.h"
 #include "kernels/integrate.h"
-#include "kernels/pair_forces.h"
+#include "kernels/pair_loop.h"
 #include "kernels/range_split.h"
 #include "src/engine/kernel_arguments.h"
 #include "src/engine/parallel_passes.h"

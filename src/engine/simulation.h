@@ -8,7 +8,7 @@
 
 #include "kernels/contact_law.h"
 #include "kernels/lees_edwards.h"
-#include "kernels/pair_forces.h"
+#include "kernels/pair_loop.h"
 #include "src/core/grains.h"
 #include "src/engine/neighbor_list.h"
 #include "src/engine/parallel_passes.h"
