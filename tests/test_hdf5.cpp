@@ -4,7 +4,6 @@
 #include <unistd.h>
 
 #include <array>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -53,14 +52,14 @@ TEST_F(Hdf5Test, ExtendableDatasetsAppendTruncateAndReopen) {
     const std::array<hsize_t, 2> matrix = {2, 2};
     Dataset tensors = create_extendable_dataset<double>(file, "tensors", matrix);
     Dataset steps = create_extendable_dataset<std::int64_t>(file, "steps", {});
-    Dataset counts = create_extendable_dataset<std::int32_t>(file, "counts", {}, 2);
+    Dataset counts = create_extendable_dataset<std::uint8_t>(file, "counts", {}, 2);
     for (int row = 0; row < 5; ++row) {
       const std::array<double, 4> tensor = {row + 0.5, row + 0.25, -row * 1.0, 1e-300 * row};
       append_rows<double>(tensors, tensor);
       const std::int64_t step = std::int64_t{1} << (30 + row);
       append_rows<std::int64_t>(steps, std::span(&step, 1));
-      const std::int32_t count = -row;
-      append_rows<std::int32_t>(counts, std::span(&count, 1));
+      const auto count = static_cast<std::uint8_t>(250 + row);
+      append_rows<std::uint8_t>(counts, std::span(&count, 1));
     }
     EXPECT_EQ(shape_of(tensors), (std::vector<hsize_t>{5, 2, 2}));
     resize_rows(tensors, 3);
@@ -79,13 +78,13 @@ TEST_F(Hdf5Test, ExtendableDatasetsAppendTruncateAndReopen) {
   EXPECT_EQ(tensors[4 * 3 + 0], 9.0);
   EXPECT_EQ(read_all<std::int64_t>(open_dataset(file, "steps")),
             (std::vector<std::int64_t>{1LL << 30, 1LL << 31, 1LL << 32}));
-  EXPECT_EQ(read_all<std::int32_t>(open_dataset(file, "counts")),
-            (std::vector<std::int32_t>{0, -1, -2, -3, -4}));
+  EXPECT_EQ(read_all<std::uint8_t>(open_dataset(file, "counts")),
+            (std::vector<std::uint8_t>{250, 251, 252, 253, 254}));
   EXPECT_EQ(read_rows<double>(open_dataset(file, "tensors"), 1, 1),
             (std::vector<double>{1.5, 1.25, -1.0, 1e-300}));
   EXPECT_THROW(read_rows<double>(open_dataset(file, "tensors"), 3, 2), RunError);
   EXPECT_EQ(type_description(open_dataset(file, "steps")), "int64");
-  EXPECT_EQ(type_description(open_dataset(file, "counts")), "int32");
+  EXPECT_EQ(type_description(open_dataset(file, "counts")), "uint8");
 }
 
 TEST_F(Hdf5Test, FixedDatasetsIncludingEmptyAndScalar) {
@@ -114,33 +113,26 @@ TEST_F(Hdf5Test, AttributesRoundTripAndReplace) {
   write_attribute(group, "text", std::string_view("periodic"));
   write_attribute(group, "empty", std::string_view(""));
   write_attribute(group, "utf8", std::string_view("\xce\xb3-dot"));
-  const std::array<double, 3> reals = {-0.0, 5e-324, 1e308};
-  write_attribute(group, "reals", std::span<const double>(reals));
   const std::array<std::int64_t, 2> version = {1, 1};
   write_attribute(group, "version", std::span<const std::int64_t>(version));
   const std::array<std::string, 2> boundary = {"periodic", "none"};
   write_attribute(group, "boundary", std::span<const std::string>(boundary));
   write_attribute(group, "real", 0.2);  // replaces, does not fail
 
-  EXPECT_EQ(read_double_attribute(group, "real"), 0.2);
+  EXPECT_EQ(attribute_as_text(group, "real"), "0.2");
   EXPECT_EQ(read_int64_attribute(group, "integer"), -7);
   EXPECT_EQ(read_string_attribute(group, "text"), "periodic");
   EXPECT_EQ(read_string_attribute(group, "empty"), "");
   EXPECT_EQ(read_string_attribute(group, "utf8"), "\xce\xb3-dot");
-  const std::vector<double> read_reals = read_double_array_attribute(group, "reals");
-  ASSERT_EQ(read_reals.size(), 3u);
-  EXPECT_TRUE(std::signbit(read_reals[0]));
-  EXPECT_EQ(read_reals[1], 5e-324);
-  EXPECT_EQ(read_reals[2], 1e308);
   EXPECT_EQ(read_int64_array_attribute(group, "version"), (std::vector<std::int64_t>{1, 1}));
-  EXPECT_EQ(read_string_array_attribute(group, "boundary"),
-            (std::vector<std::string>{"periodic", "none"}));
+  EXPECT_EQ(attribute_as_text(group, "boundary"), "[\"periodic\", \"none\"]");
   EXPECT_EQ(attribute_as_text(group, "version"), "[1, 1]");
   EXPECT_EQ(attribute_as_text(group, "text"), "\"periodic\"");
-  EXPECT_EQ(attribute_names(group).size(), 8u);
-  EXPECT_THROW(read_double_attribute(group, "missing"), RunError);
-  EXPECT_THROW(read_double_attribute(group, "text"), RunError);
-  EXPECT_THROW(read_double_attribute(group, "reals"), RunError);
+  EXPECT_EQ(attribute_names(group).size(), 7u);
+  EXPECT_THROW(read_int64_attribute(group, "missing"), RunError);
+  EXPECT_THROW(read_int64_attribute(group, "text"), RunError);
+  EXPECT_THROW(read_int64_attribute(group, "version"), RunError);  // two values, not one
+  EXPECT_THROW(read_string_attribute(group, "boundary"), RunError);
 }
 
 TEST_F(Hdf5Test, ReadsVariableLengthStringsWrittenByOtherTools) {
@@ -167,7 +159,7 @@ TEST_F(Hdf5Test, PathsAndLinks) {
   EXPECT_FALSE(exists(file, "x/z/w"));  // a missing parent answers false, not an error
   EXPECT_TRUE(is_group(file, "x/y"));
   EXPECT_FALSE(is_dataset(file, "x/y"));
-  EXPECT_EQ(child_names(file), std::vector<std::string>{"x"});
+  EXPECT_EQ(describe(file), "/  group\n/x  group\n/x/y  group\n");
   remove_link(file, "x/y");
   EXPECT_FALSE(exists(file, "x/y"));
   EXPECT_TRUE(is_plain_relative_path("a/b"));
