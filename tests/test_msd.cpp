@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "src/analysis/msd.h"
+#include "src/engine/state_archive.h"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -271,11 +272,12 @@ TEST(Msd, AccumulatorSaveLoadMidStreamIsBitIdentical) {
        {std::size_t{0}, std::size_t{1}, std::size_t{137}, std::size_t{400}}) {
     MsdAccumulator first(t.grains, options);
     for (std::size_t n = 0; n < stop; ++n) first.add_sample(n * 0.1, t.sample(n));
-    std::map<std::string, std::vector<double>> reals;
-    std::map<std::string, std::vector<std::int64_t>> ints;
-    first.save(reals, ints, "analysis/msd/");
+    io::CheckpointData data;
+    SavingArchive saving(data);
+    first.visit(saving, "analysis/msd/");
     MsdAccumulator resumed(t.grains, options);
-    resumed.load(reals, ints, "analysis/msd/");
+    LoadingArchive loading(data, "checkpoint.h5");
+    resumed.visit(loading, "analysis/msd/");
     EXPECT_EQ(resumed.sample_count(), static_cast<std::int64_t>(stop));
     for (std::size_t n = stop; n < t.samples; ++n) resumed.add_sample(n * 0.1, t.sample(n));
     expect_identical(uninterrupted, resumed.result());
@@ -291,13 +293,14 @@ TEST(Msd, AccumulatorRejectsMisuse) {
   EXPECT_THROW(msd.add_sample(0.2, dy), std::invalid_argument);  // a sample was skipped
   msd.add_sample(0.1, dy);
 
-  std::map<std::string, std::vector<double>> reals;
-  std::map<std::string, std::vector<std::int64_t>> ints;
-  msd.save(reals, ints, "m/");
+  io::CheckpointData data;
+  SavingArchive saving(data);
+  msd.visit(saving, "m/");
+  LoadingArchive loading(data, "checkpoint.h5");
   MsdAccumulator other_grains(5, options);
-  EXPECT_THROW(other_grains.load(reals, ints, "m/"), std::invalid_argument);
+  EXPECT_THROW(other_grains.visit(loading, "m/"), std::invalid_argument);
   MsdAccumulator other_prefix(4, options);
-  EXPECT_THROW(other_prefix.load(reals, ints, "x/"), std::invalid_argument);
+  EXPECT_THROW(other_prefix.visit(loading, "x/"), InputError);  // missing keys
 
   options.sample_interval = 0.0;
   EXPECT_THROW(MsdAccumulator(4, options), std::invalid_argument);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "src/analysis/pair_correlation.h"
+#include "src/engine/state_archive.h"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -251,11 +252,12 @@ TEST(PairCorrelation, SaveLoadMidStreamIsIdentical) {
   }
   PairCorrelationAccumulator before(options);
   before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
-  std::map<std::string, std::vector<double>> reals;
-  std::map<std::string, std::vector<std::int64_t>> ints;
-  before.save(reals, ints, "analysis/gr/");
+  io::CheckpointData data;
+  SavingArchive saving(data);
+  before.visit(saving, "analysis/gr/");
   PairCorrelationAccumulator resumed(options);
-  resumed.load(reals, ints, "analysis/gr/");
+  LoadingArchive loading(data, "checkpoint.h5");
+  resumed.visit(loading, "analysis/gr/");
   resumed.add_snapshot(second.x, second.y, second.box, second.vortices.view());
   resumed.add_snapshot(first.x, first.y, first.box, first.vortices.view());
   const PairCorrelationResult a = uninterrupted.result(), b = resumed.result();
@@ -268,7 +270,7 @@ TEST(PairCorrelation, SaveLoadMidStreamIsIdentical) {
   PairCorrelationOptions other = options;
   other.bin_width = 0.2;
   PairCorrelationAccumulator mismatched(other);
-  EXPECT_THROW(mismatched.load(reals, ints, "analysis/gr/"), std::invalid_argument);
+  EXPECT_THROW(mismatched.visit(loading, "analysis/gr/"), std::invalid_argument);
 }
 
 TEST(PairCorrelation, RejectsBadInput) {

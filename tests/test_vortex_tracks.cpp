@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "src/analysis/vortex_tracks.h"
+#include "src/engine/state_archive.h"
 
 namespace shearcell {
 namespace {
@@ -162,10 +163,11 @@ TEST(VortexTracks, TrackerFollowsAVortexAndTheGrainsSteps) {
     for (std::size_t g = 0; g < n; ++g) dy[g] = 0.1 * static_cast<double>(frame * (g + 1));
     tracker.add_frame(x, y, vx, vy, dy, box, v.view(), v.labels(n));
     if (frame == 2) {  // a checkpoint: the rest goes on in a fresh tracker
-      std::map<std::string, std::vector<double>> reals;
-      std::map<std::string, std::vector<std::int64_t>> ints;
-      tracker.save(reals, ints, "t/");
-      resumed.load(reals, ints, "t/");
+      io::CheckpointData data;
+      SavingArchive saving(data);
+      tracker.visit(saving, "t/");
+      LoadingArchive loading(data, "checkpoint.h5");
+      resumed.visit(loading, "t/");
     } else if (frame > 2) {
       resumed.add_frame(x, y, vx, vy, dy, box, v.view(), v.labels(n));
     }
@@ -204,10 +206,11 @@ TEST(VortexTracks, BadOptionsAndLayoutsAreRefused) {
   EXPECT_THROW(VortexTracker(4, o), std::invalid_argument);
   o.interval = 0.1;
   VortexTracker a(4, o), b(5, o);
-  std::map<std::string, std::vector<double>> reals;
-  std::map<std::string, std::vector<std::int64_t>> ints;
-  a.save(reals, ints, "t/");
-  EXPECT_THROW(b.load(reals, ints, "t/"), std::invalid_argument);
+  io::CheckpointData data;
+  SavingArchive saving(data);
+  a.visit(saving, "t/");
+  LoadingArchive loading(data, "checkpoint.h5");
+  EXPECT_THROW(b.visit(loading, "t/"), std::invalid_argument);
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "src/analysis/vortices.h"
+#include "src/engine/state_archive.h"
 
 #if __has_include("src/analysis/delaunay.h")
 #include "src/analysis/delaunay.h"
@@ -385,11 +386,12 @@ TEST(Vortices, StatisticsAccumulatesAndRoundTrips) {
   EXPECT_EQ(std::vector<std::int64_t>(statistics.size_histogram().begin(),
                                       statistics.size_histogram().end()),
             (std::vector<std::int64_t>{0, 0, 0, 4, 0, 1}));
-  std::map<std::string, std::vector<double>> reals;
-  std::map<std::string, std::vector<std::int64_t>> ints;
-  statistics.save(reals, ints, "vortices/");
+  io::CheckpointData data;
+  SavingArchive saving(data);
+  statistics.visit(saving, "vortices/");
   VortexStatistics restored;
-  restored.load(reals, ints, "vortices/");
+  LoadingArchive loading(data, "checkpoint.h5");
+  restored.visit(loading, "vortices/");
   EXPECT_EQ(restored.mean_vortex_size(), statistics.mean_vortex_size());
   EXPECT_EQ(restored.mean_fraction_in_vortices(), statistics.mean_fraction_in_vortices());
   EXPECT_EQ(restored.size_histogram().size(), statistics.size_histogram().size());

@@ -40,20 +40,6 @@ double lane_sum(const double* current, const double* origin, std::size_t begin, 
   return (lane[0] + lane[1]) + (lane[2] + lane[3]);
 }
 
-const std::vector<double>& find_reals(const std::map<std::string, std::vector<double>>& reals,
-                                      const std::string& key) {
-  const auto it = reals.find(key);
-  if (it == reals.end()) throw std::invalid_argument("MSD checkpoint: missing real array " + key);
-  return it->second;
-}
-
-const std::vector<std::int64_t>& find_ints(
-    const std::map<std::string, std::vector<std::int64_t>>& ints, const std::string& key) {
-  const auto it = ints.find(key);
-  if (it == ints.end()) throw std::invalid_argument("MSD checkpoint: missing integer array " + key);
-  return it->second;
-}
-
 }  // namespace
 
 MsdAccumulator::MsdAccumulator(std::size_t grain_count, const MsdOptions& options)
@@ -247,66 +233,42 @@ MsdResult MsdAccumulator::result() const {
   return out;
 }
 
-void MsdAccumulator::save(std::map<std::string, std::vector<double>>& reals,
-                          std::map<std::string, std::vector<std::int64_t>>& ints,
-                          const std::string& prefix) const {
-  ints[prefix + "layout"] = {static_cast<std::int64_t>(grain_count_),
-                             window_samples_,
-                             origin_stride_,
-                             origin_capacity_,
-                             static_cast<std::int64_t>(lag_samples_.size()),
-                             static_cast<std::int64_t>(block_start_.size())};
-  ints[prefix + "samples"] = {sample_count_, stored_origins_};
-  ints[prefix + "lag_count"] = lag_count_;
-  ints[prefix + "block_count"] = block_count_;
-  reals[prefix + "sample_interval"] = {options_.sample_interval};
-  reals[prefix + "first_time"] = {first_time_};
-  reals[prefix + "lag_sum"] = lag_sum_;
-  reals[prefix + "block_sum"] = block_sum_;
-  reals[prefix + "origin_dy"] = origin_dy_;
+std::vector<std::int64_t> MsdAccumulator::checkpoint_layout() const {
+  return {static_cast<std::int64_t>(grain_count_),
+          window_samples_,
+          origin_stride_,
+          origin_capacity_,
+          static_cast<std::int64_t>(lag_samples_.size()),
+          static_cast<std::int64_t>(block_start_.size())};
 }
 
-void MsdAccumulator::load(const std::map<std::string, std::vector<double>>& reals,
-                          const std::map<std::string, std::vector<std::int64_t>>& ints,
-                          const std::string& prefix) {
-  const std::vector<std::int64_t> layout = {static_cast<std::int64_t>(grain_count_),
-                                            window_samples_,
-                                            origin_stride_,
-                                            origin_capacity_,
-                                            static_cast<std::int64_t>(lag_samples_.size()),
-                                            static_cast<std::int64_t>(block_start_.size())};
-  if (find_ints(ints, prefix + "layout") != layout) {
+void MsdAccumulator::check_checkpoint_layout(const std::vector<std::int64_t>& layout) const {
+  if (layout != checkpoint_layout()) {
     throw std::invalid_argument(
         "MSD checkpoint: grain count, window, origins, lags or blocks "
         "differ from this run's");
   }
-  const std::vector<double>& interval = find_reals(reals, prefix + "sample_interval");
+}
+
+void MsdAccumulator::check_checkpoint_interval(const std::vector<double>& interval) const {
   if (interval.size() != 1 || interval[0] != options_.sample_interval) {
     throw std::invalid_argument("MSD checkpoint: sample interval differs from this run's");
   }
-  const std::vector<std::int64_t>& samples = find_ints(ints, prefix + "samples");
-  const std::vector<std::int64_t>& lag_count = find_ints(ints, prefix + "lag_count");
-  const std::vector<std::int64_t>& block_count = find_ints(ints, prefix + "block_count");
-  const std::vector<double>& first_time = find_reals(reals, prefix + "first_time");
-  const std::vector<double>& lag_sum = find_reals(reals, prefix + "lag_sum");
-  const std::vector<double>& block_sum = find_reals(reals, prefix + "block_sum");
-  const std::vector<double>& origin_dy = find_reals(reals, prefix + "origin_dy");
+}
+
+void MsdAccumulator::restore_checkpoint_counters(const std::vector<std::int64_t>& samples,
+                                                 const std::vector<double>& first_time) {
+  const std::size_t lags = lag_samples_.size();
+  const std::size_t block_cells = block_start_.size() * lags;
   if (samples.size() != 2 || samples[1] < 0 || samples[1] > origin_capacity_ ||
-      first_time.size() != 1 || lag_count.size() != lag_count_.size() ||
-      lag_sum.size() != lag_sum_.size() || block_count.size() != block_count_.size() ||
-      block_sum.size() != block_sum_.size() ||
-      origin_dy.size() != static_cast<std::size_t>(samples[1]) * grain_count_) {
+      first_time.size() != 1 || lag_count_.size() != lags || lag_sum_.size() != lags ||
+      block_count_.size() != block_cells || block_sum_.size() != block_cells ||
+      origin_dy_.size() != static_cast<std::size_t>(samples[1]) * grain_count_) {
     throw std::invalid_argument("MSD checkpoint: array sizes inconsistent with the layout");
   }
   sample_count_ = samples[0];
   stored_origins_ = samples[1];
   first_time_ = first_time[0];
-  lag_count_ = lag_count;
-  lag_sum_ = lag_sum;
-  block_count_ = block_count;
-  block_sum_ = block_sum;
-  origin_dy_.clear();  // keeps the reservation for the remaining origins
-  origin_dy_.insert(origin_dy_.end(), origin_dy.begin(), origin_dy.end());
 }
 
 std::vector<std::int64_t> MsdAccumulator::log_spaced_lags(std::int64_t max_lag,

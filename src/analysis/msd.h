@@ -37,7 +37,6 @@
 //   there is interpolated linearly in log-log between the bracketing lags. NaN when never crossed.
 #include <cstdint>
 #include <limits>
-#include <map>
 #include <span>
 #include <string>
 #include <vector>
@@ -107,15 +106,31 @@ class MsdAccumulator {
   /// The curve, fit, block error and crossover from the samples so far.
   MsdResult result() const;
 
-  /// Checkpoint: every member that future results depend on, under keys prefix + name.
-  void save(std::map<std::string, std::vector<double>>& reals,
-            std::map<std::string, std::vector<std::int64_t>>& ints,
-            const std::string& prefix) const;
-  /// Restores a state written by save() from an accumulator built with the same grain count and
-  /// options; std::invalid_argument when keys are missing or the layout differs.
-  void load(const std::map<std::string, std::vector<double>>& reals,
-            const std::map<std::string, std::vector<std::int64_t>>& ints,
-            const std::string& prefix);
+  /// Checkpoint: names every member that future results depend on, under keys prefix + name,
+  /// through `archive` (a SavingArchive or LoadingArchive of src/engine/state_archive.h: any class
+  /// with their `reals`, `integers` and `kLoading`). Loading expects an accumulator built with the
+  /// same grain count and options and throws std::invalid_argument when the checkpoint's layout or
+  /// array sizes differ from its own; the archive reports missing keys. After a failed load the
+  /// accumulator is to be discarded.
+  template <class Archive>
+  void visit(Archive& archive, const std::string& prefix) {
+    std::vector<std::int64_t> layout = checkpoint_layout();
+    archive.integers(prefix + "layout", layout);
+    if constexpr (Archive::kLoading) check_checkpoint_layout(layout);
+    std::vector<double> interval = {options_.sample_interval};
+    archive.reals(prefix + "sample_interval", interval);
+    if constexpr (Archive::kLoading) check_checkpoint_interval(interval);
+    std::vector<std::int64_t> samples = {sample_count_, stored_origins_};
+    std::vector<double> first_time = {first_time_};
+    archive.integers(prefix + "samples", samples);
+    archive.integers(prefix + "lag_count", lag_count_);
+    archive.integers(prefix + "block_count", block_count_);
+    archive.reals(prefix + "first_time", first_time);
+    archive.reals(prefix + "lag_sum", lag_sum_);
+    archive.reals(prefix + "block_sum", block_sum_);
+    archive.reals(prefix + "origin_dy", origin_dy_);  // keeps its reservation when it fits
+    if constexpr (Archive::kLoading) restore_checkpoint_counters(samples, first_time);
+  }
 
   // Offline helpers.
 
@@ -142,6 +157,13 @@ class MsdAccumulator {
 
  private:
   void process_pairs(std::span<const double> dy);
+  /// Grain count, M, s, origin capacity, lags, blocks: what the stored arrays' layout rests on.
+  std::vector<std::int64_t> checkpoint_layout() const;
+  void check_checkpoint_layout(const std::vector<std::int64_t>& layout) const;
+  void check_checkpoint_interval(const std::vector<double>& interval) const;
+  /// Checks the loaded arrays' sizes against the layout, then sets the sample counters.
+  void restore_checkpoint_counters(const std::vector<std::int64_t>& samples,
+                                   const std::vector<double>& first_time);
 
   std::size_t grain_count_;
   MsdOptions options_;

@@ -94,13 +94,6 @@ void count_row(const LeesEdwardsBox& box, const double* x, const double* y, std:
   }
 }
 
-const std::vector<std::int64_t>& find_ints(
-    const std::map<std::string, std::vector<std::int64_t>>& ints, const std::string& key) {
-  const auto it = ints.find(key);
-  if (it == ints.end()) throw std::invalid_argument("g(r) checkpoint: missing array " + key);
-  return it->second;
-}
-
 }  // namespace
 
 std::int64_t reference_interval(std::int64_t grains, std::int64_t snapshots, double pair_budget) {
@@ -404,62 +397,36 @@ double PairCorrelationAccumulator::vortex_size(std::span<const double> bin_centr
   return total > 0.0 ? weighted / total : kNaN;
 }
 
-void PairCorrelationAccumulator::save(std::map<std::string, std::vector<double>>& reals,
-                                      std::map<std::string, std::vector<std::int64_t>>& ints,
-                                      const std::string& prefix) const {
-  ints[prefix + "layout"] = {bins_,
-                             options_.blocks,
-                             options_.expected_snapshots,
-                             options_.self_pairs ? 1 : 0,
-                             options_.reference_every,
-                             near_bins_};
-  // The weight and distance readings change only l's formula, not the counts: not in the layout.
-  ints[prefix + "snapshots"] = {snapshots_};
-  ints[prefix + "block_snapshots"] = block_snapshots_;
-  ints[prefix + "all_pairs"] = block_all_;
-  ints[prefix + "same_pairs"] = block_same_;
-  ints[prefix + "self_all"] = block_self_all_;
-  ints[prefix + "self_same"] = block_self_same_;
-  ints[prefix + "reference_snapshots"] = block_reference_snapshots_;
-  reals[prefix + "bin_width"] = {options_.bin_width};
+std::vector<std::int64_t> PairCorrelationAccumulator::checkpoint_layout() const {
+  return {bins_,
+          options_.blocks,
+          options_.expected_snapshots,
+          options_.self_pairs ? 1 : 0,
+          options_.reference_every,
+          near_bins_};
 }
 
-void PairCorrelationAccumulator::load(const std::map<std::string, std::vector<double>>& reals,
-                                      const std::map<std::string, std::vector<std::int64_t>>& ints,
-                                      const std::string& prefix) {
-  const std::vector<std::int64_t> layout = {bins_,
-                                            options_.blocks,
-                                            options_.expected_snapshots,
-                                            options_.self_pairs ? 1 : 0,
-                                            options_.reference_every,
-                                            near_bins_};
-  const auto width = reals.find(prefix + "bin_width");
-  if (find_ints(ints, prefix + "layout") != layout || width == reals.end() ||
-      width->second.size() != 1 || width->second[0] != options_.bin_width) {
+void PairCorrelationAccumulator::check_checkpoint_layout(
+    const std::vector<std::int64_t>& layout, const std::vector<double>& bin_width) const {
+  if (layout != checkpoint_layout() || bin_width.size() != 1 ||
+      bin_width[0] != options_.bin_width) {
     throw std::invalid_argument(
         "g(r) checkpoint: bins, blocks, snapshots, self_pairs or the reference interval differ "
         "from this run's");
   }
-  const std::vector<std::int64_t>& snapshots = find_ints(ints, prefix + "snapshots");
-  const std::vector<std::int64_t>& block_snapshots = find_ints(ints, prefix + "block_snapshots");
-  const std::vector<std::int64_t>& all = find_ints(ints, prefix + "all_pairs");
-  const std::vector<std::int64_t>& same = find_ints(ints, prefix + "same_pairs");
-  const std::vector<std::int64_t>& self_all = find_ints(ints, prefix + "self_all");
-  const std::vector<std::int64_t>& self_same = find_ints(ints, prefix + "self_same");
-  const std::vector<std::int64_t>& references = find_ints(ints, prefix + "reference_snapshots");
-  if (snapshots.size() != 1 || block_snapshots.size() != block_snapshots_.size() ||
-      all.size() != block_all_.size() || same.size() != block_same_.size() ||
-      self_all.size() != block_self_all_.size() || self_same.size() != block_self_same_.size() ||
-      references.size() != block_reference_snapshots_.size()) {
+}
+
+void PairCorrelationAccumulator::restore_checkpoint_counters(
+    const std::vector<std::int64_t>& snapshots) {
+  const auto blocks = static_cast<std::size_t>(options_.blocks);
+  const std::size_t block_bins = blocks * static_cast<std::size_t>(bins_);
+  if (snapshots.size() != 1 || block_snapshots_.size() != blocks ||
+      block_all_.size() != block_bins || block_same_.size() != block_bins ||
+      block_self_all_.size() != blocks || block_self_same_.size() != blocks ||
+      block_reference_snapshots_.size() != blocks) {
     throw std::invalid_argument("g(r) checkpoint: array sizes inconsistent with the layout");
   }
   snapshots_ = snapshots[0];
-  block_snapshots_ = block_snapshots;
-  block_all_ = all;
-  block_same_ = same;
-  block_self_all_ = self_all;
-  block_self_same_ = self_same;
-  block_reference_snapshots_ = references;
 }
 
 }  // namespace shearcell

@@ -28,7 +28,6 @@
 // - Cost: O(N^2 / 2) pairs per reference snapshot, OpenMP over rows i with per-thread histograms;
 //   counts are integers, so results are identical for every thread count and schedule.
 #include <cstdint>
-#include <map>
 #include <span>
 #include <string>
 #include <vector>
@@ -100,20 +99,41 @@ class PairCorrelationAccumulator {
   static double vortex_size(std::span<const double> bin_centre, std::span<const double> g,
                             double self_g);
 
-  void save(std::map<std::string, std::vector<double>>& reals,
-            std::map<std::string, std::vector<std::int64_t>>& ints,
-            const std::string& prefix) const;
-  /// Restores a state written by save() from an accumulator built with the same options;
-  /// std::invalid_argument when keys are missing or the layout differs.
-  void load(const std::map<std::string, std::vector<double>>& reals,
-            const std::map<std::string, std::vector<std::int64_t>>& ints,
-            const std::string& prefix);
+  /// Checkpoint: names the counts under keys prefix + name through `archive` (a SavingArchive or
+  /// LoadingArchive of src/engine/state_archive.h: any class with their `reals`, `integers` and
+  /// `kLoading`). Loading expects an accumulator built with the same options and throws
+  /// std::invalid_argument when the checkpoint's layout or array sizes differ from its own; the
+  /// archive reports missing keys. After a failed load the accumulator is to be discarded.
+  template <class Archive>
+  void visit(Archive& archive, const std::string& prefix) {
+    // The weight and distance readings change only l's formula, not the counts: not in the layout.
+    std::vector<std::int64_t> layout = checkpoint_layout();
+    std::vector<double> width = {options_.bin_width};
+    archive.integers(prefix + "layout", layout);
+    archive.reals(prefix + "bin_width", width);
+    if constexpr (Archive::kLoading) check_checkpoint_layout(layout, width);
+    std::vector<std::int64_t> snapshots = {snapshots_};
+    archive.integers(prefix + "snapshots", snapshots);
+    archive.integers(prefix + "block_snapshots", block_snapshots_);
+    archive.integers(prefix + "all_pairs", block_all_);
+    archive.integers(prefix + "same_pairs", block_same_);
+    archive.integers(prefix + "self_all", block_self_all_);
+    archive.integers(prefix + "self_same", block_self_same_);
+    archive.integers(prefix + "reference_snapshots", block_reference_snapshots_);
+    if constexpr (Archive::kLoading) restore_checkpoint_counters(snapshots);
+  }
 
  private:
   /// The same-vortex and self counts of blocks [first, last), and the reference scaled to them.
   void summarise(std::size_t first, std::size_t last, std::vector<double>& all,
                  std::vector<std::int64_t>& same, std::int64_t& self_all,
                  std::int64_t& self_same) const;
+  /// Bins, blocks, expected snapshots, self pairs, reference interval, near bins.
+  std::vector<std::int64_t> checkpoint_layout() const;
+  void check_checkpoint_layout(const std::vector<std::int64_t>& layout,
+                               const std::vector<double>& bin_width) const;
+  /// Checks the loaded arrays' sizes against the layout, then sets the snapshot count.
+  void restore_checkpoint_counters(const std::vector<std::int64_t>& snapshots);
   double size_of(const std::vector<double>& all, const std::vector<std::int64_t>& same,
                  std::int64_t self_all, std::int64_t self_same) const;
 

@@ -14,25 +14,6 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::size_t kMotionFields = 5;
 
-const std::vector<std::int64_t>& find_ints(
-    const std::map<std::string, std::vector<std::int64_t>>& ints, const std::string& key) {
-  const auto it = ints.find(key);
-  if (it == ints.end()) throw std::invalid_argument("vortex tracks checkpoint: missing " + key);
-  return it->second;
-}
-
-const std::vector<double>& find_reals(const std::map<std::string, std::vector<double>>& reals,
-                                      const std::string& key) {
-  const auto it = reals.find(key);
-  if (it == reals.end()) throw std::invalid_argument("vortex tracks checkpoint: missing " + key);
-  return it->second;
-}
-
-template <class T, class U>
-std::vector<T> converted(const std::vector<U>& v) {
-  return std::vector<T>(v.begin(), v.end());
-}
-
 void check_sets(const VortexSets& sets, std::size_t grains) {
   for (std::size_t v = 0; v < sets.count(); ++v) {
     if (sets.offsets[v] < 0 || sets.offsets[v + 1] < sets.offsets[v] ||
@@ -405,63 +386,28 @@ std::vector<std::int64_t> VortexTracker::track_table() const {
   return out;
 }
 
-void VortexTracker::save(std::map<std::string, std::vector<double>>& reals,
-                         std::map<std::string, std::vector<std::int64_t>>& ints,
-                         const std::string& prefix) const {
-  ints[prefix + "layout"] = {static_cast<std::int64_t>(grains_), options_.blocks,
-                             options_.expected_frames};
-  reals[prefix + "options"] = {options_.interval, options_.overlap};
-  ints[prefix + "counters"] = {frames_, births_, deaths_, merges_, splits_};
-  ints[prefix + "track_first"] = track_first_;
-  ints[prefix + "track_last"] = track_last_;
-  ints[prefix + "previous_offsets"] = converted<std::int64_t>(previous_offsets_);
-  ints[prefix + "previous_grains"] = converted<std::int64_t>(previous_grains_);
-  ints[prefix + "previous_track"] = previous_track_;
-  ints[prefix + "member_track"] = member_track_;
-  ints[prefix + "member_first_frame"] = member_first_frame_;
-  reals[prefix + "member_first_y"] = member_first_y_;
-  reals[prefix + "member_last_y"] = member_last_y_;
-  reals[prefix + "steps"] = step_;
-  ints[prefix + "step_end_frame"] = step_end_frame_;
-  ints[prefix + "observation_track"] = observation_track_;
-  ints[prefix + "observation_frame"] = observation_frame_;
-  ints[prefix + "observation_size"] = observation_size_;
-  reals[prefix + "observation_motion"] = observation_motion_;
+std::vector<std::int64_t> VortexTracker::checkpoint_layout() const {
+  return {static_cast<std::int64_t>(grains_), options_.blocks, options_.expected_frames};
 }
 
-void VortexTracker::load(const std::map<std::string, std::vector<double>>& reals,
-                         const std::map<std::string, std::vector<std::int64_t>>& ints,
-                         const std::string& prefix) {
-  const std::vector<std::int64_t> layout = {static_cast<std::int64_t>(grains_), options_.blocks,
-                                            options_.expected_frames};
-  const std::vector<double> options = {options_.interval, options_.overlap};
-  if (find_ints(ints, prefix + "layout") != layout ||
-      find_reals(reals, prefix + "options") != options) {
+void VortexTracker::check_checkpoint_layout(const std::vector<std::int64_t>& layout,
+                                            const std::vector<double>& options) const {
+  if (layout != checkpoint_layout() ||
+      options != std::vector<double>{options_.interval, options_.overlap}) {
     throw std::invalid_argument(
         "vortex tracks checkpoint: grains or options differ from this run's");
   }
-  const std::vector<std::int64_t>& counters = find_ints(ints, prefix + "counters");
+}
+
+void VortexTracker::restore_checkpoint_counters(const std::vector<std::int64_t>& counters) {
   if (counters.size() != 5) throw std::invalid_argument("vortex tracks checkpoint: counters");
-  const auto& member_track = find_ints(ints, prefix + "member_track");
-  const auto& member_first_frame = find_ints(ints, prefix + "member_first_frame");
-  const auto& member_first_y = find_reals(reals, prefix + "member_first_y");
-  const auto& member_last_y = find_reals(reals, prefix + "member_last_y");
-  const auto& track_first = find_ints(ints, prefix + "track_first");
-  const auto& track_last = find_ints(ints, prefix + "track_last");
-  const auto& steps = find_reals(reals, prefix + "steps");
-  const auto& step_end = find_ints(ints, prefix + "step_end_frame");
-  const auto& obs_track = find_ints(ints, prefix + "observation_track");
-  const auto& obs_frame = find_ints(ints, prefix + "observation_frame");
-  const auto& obs_size = find_ints(ints, prefix + "observation_size");
-  const auto& obs_motion = find_reals(reals, prefix + "observation_motion");
-  const auto& previous_offsets = find_ints(ints, prefix + "previous_offsets");
-  const auto& previous_track = find_ints(ints, prefix + "previous_track");
-  if (member_track.size() != grains_ || member_first_frame.size() != grains_ ||
-      member_first_y.size() != grains_ || member_last_y.size() != grains_ ||
-      track_first.size() != track_last.size() || steps.size() != step_end.size() ||
-      obs_frame.size() != obs_track.size() || obs_size.size() != obs_track.size() ||
-      obs_motion.size() != obs_track.size() * kMotionFields ||
-      previous_track.size() + (previous_offsets.empty() ? 0 : 1) != previous_offsets.size()) {
+  const std::size_t observations = observation_track_.size();
+  if (member_track_.size() != grains_ || member_first_frame_.size() != grains_ ||
+      member_first_y_.size() != grains_ || member_last_y_.size() != grains_ ||
+      track_first_.size() != track_last_.size() || step_.size() != step_end_frame_.size() ||
+      observation_frame_.size() != observations || observation_size_.size() != observations ||
+      observation_motion_.size() != observations * kMotionFields ||
+      previous_track_.size() + (previous_offsets_.empty() ? 0 : 1) != previous_offsets_.size()) {
     throw std::invalid_argument("vortex tracks checkpoint: array sizes inconsistent");
   }
   frames_ = counters[0];
@@ -469,21 +415,6 @@ void VortexTracker::load(const std::map<std::string, std::vector<double>>& reals
   deaths_ = counters[2];
   merges_ = counters[3];
   splits_ = counters[4];
-  track_first_ = track_first;
-  track_last_ = track_last;
-  previous_offsets_ = converted<std::int32_t>(previous_offsets);
-  previous_grains_ = converted<std::int32_t>(find_ints(ints, prefix + "previous_grains"));
-  previous_track_ = previous_track;
-  member_track_ = member_track;
-  member_first_frame_ = member_first_frame;
-  member_first_y_ = member_first_y;
-  member_last_y_ = member_last_y;
-  step_ = steps;
-  step_end_frame_ = step_end;
-  observation_track_ = obs_track;
-  observation_frame_ = obs_frame;
-  observation_size_ = obs_size;
-  observation_motion_ = obs_motion;
 }
 
 }  // namespace shearcell

@@ -33,7 +33,6 @@
 // frame are left out (not completed). s = RMS of the completed steps, its error from `blocks`
 // blocks of stays by end frame (s per block, standard error of their mean).
 #include <cstdint>
-#include <map>
 #include <span>
 #include <string>
 #include <vector>
@@ -115,17 +114,47 @@ class VortexTracker {
   static double restricted_mean_lifetime(std::span<const double> lifetime,
                                          std::span<const std::uint8_t> censored);
 
-  void save(std::map<std::string, std::vector<double>>& reals,
-            std::map<std::string, std::vector<std::int64_t>>& ints,
-            const std::string& prefix) const;
-  /// Restores a state written by save() into a tracker built with the same grains and options;
-  /// std::invalid_argument when keys are missing or the layout differs.
-  void load(const std::map<std::string, std::vector<double>>& reals,
-            const std::map<std::string, std::vector<std::int64_t>>& ints,
-            const std::string& prefix);
+  /// Checkpoint: names every member that future results depend on, under keys prefix + name,
+  /// through `archive` (a SavingArchive or LoadingArchive of src/engine/state_archive.h: any class
+  /// with their `reals`, `integers` and `kLoading`). Loading expects a tracker built with the same
+  /// grains and options and throws std::invalid_argument when the checkpoint's layout or array
+  /// sizes differ from its own; the archive reports missing keys. After a failed load the tracker
+  /// is to be discarded.
+  template <class Archive>
+  void visit(Archive& archive, const std::string& prefix) {
+    std::vector<std::int64_t> layout = checkpoint_layout();
+    std::vector<double> options = {options_.interval, options_.overlap};
+    archive.integers(prefix + "layout", layout);
+    archive.reals(prefix + "options", options);
+    if constexpr (Archive::kLoading) check_checkpoint_layout(layout, options);
+    std::vector<std::int64_t> counters = {frames_, births_, deaths_, merges_, splits_};
+    archive.integers(prefix + "counters", counters);
+    archive.integers(prefix + "track_first", track_first_);
+    archive.integers(prefix + "track_last", track_last_);
+    archive.integers(prefix + "previous_offsets", previous_offsets_);
+    archive.integers(prefix + "previous_grains", previous_grains_);
+    archive.integers(prefix + "previous_track", previous_track_);
+    archive.integers(prefix + "member_track", member_track_);
+    archive.integers(prefix + "member_first_frame", member_first_frame_);
+    archive.reals(prefix + "member_first_y", member_first_y_);
+    archive.reals(prefix + "member_last_y", member_last_y_);
+    archive.reals(prefix + "steps", step_);
+    archive.integers(prefix + "step_end_frame", step_end_frame_);
+    archive.integers(prefix + "observation_track", observation_track_);
+    archive.integers(prefix + "observation_frame", observation_frame_);
+    archive.integers(prefix + "observation_size", observation_size_);
+    archive.reals(prefix + "observation_motion", observation_motion_);
+    if constexpr (Archive::kLoading) restore_checkpoint_counters(counters);
+  }
 
  private:
   std::int64_t block_of(std::int64_t frame) const;
+  /// Grains, blocks, expected frames.
+  std::vector<std::int64_t> checkpoint_layout() const;
+  void check_checkpoint_layout(const std::vector<std::int64_t>& layout,
+                               const std::vector<double>& options) const;
+  /// Checks the loaded arrays' sizes against each other and the grains, then sets the counters.
+  void restore_checkpoint_counters(const std::vector<std::int64_t>& counters);
 
   VortexTrackOptions options_;
   std::size_t grains_;

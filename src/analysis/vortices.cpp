@@ -330,28 +330,17 @@ double VortexStatistics::mean_vortex_size() const {
   return vortices_ > 0 ? static_cast<double>(vortex_grains_) / static_cast<double>(vortices_) : 0.0;
 }
 
-void VortexStatistics::save(std::map<std::string, std::vector<double>>& /*reals*/,
-                            std::map<std::string, std::vector<std::int64_t>>& ints,
-                            const std::string& prefix) const {
-  ints[prefix + "totals"] = {snapshots_, vortices_, grains_in_vortices_, grains_, vortex_grains_};
-  ints[prefix + "size_histogram"] = size_histogram_;
-}
-
-void VortexStatistics::load(const std::map<std::string, std::vector<double>>& /*reals*/,
-                            const std::map<std::string, std::vector<std::int64_t>>& ints,
-                            const std::string& prefix) {
-  const auto totals = ints.find(prefix + "totals");
-  const auto histogram = ints.find(prefix + "size_histogram");
-  if (totals == ints.end() || histogram == ints.end() || totals->second.size() != 5) {
+void VortexStatistics::restore_totals(const std::vector<std::int64_t>& totals,
+                                      const std::string& prefix) {
+  if (totals.size() != 5) {
     throw std::invalid_argument("vortex statistics checkpoint: missing or malformed " + prefix +
                                 "totals / size_histogram");
   }
-  snapshots_ = totals->second[0];
-  vortices_ = totals->second[1];
-  grains_in_vortices_ = totals->second[2];
-  grains_ = totals->second[3];
-  vortex_grains_ = totals->second[4];
-  size_histogram_ = histogram->second;
+  snapshots_ = totals[0];
+  vortices_ = totals[1];
+  grains_in_vortices_ = totals[2];
+  grains_ = totals[3];
+  vortex_grains_ = totals[4];
 }
 
 }  // namespace shearcell

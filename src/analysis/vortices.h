@@ -16,7 +16,6 @@
 // - All buffers are kept between snapshots: after the first snapshot of a given size, detect()
 //   allocates nothing.
 #include <cstdint>
-#include <map>
 #include <span>
 #include <string>
 #include <vector>
@@ -132,14 +131,22 @@ class VortexStatistics {
   /// size_histogram()[s]: vortices of s grains seen over all snapshots.
   std::span<const std::int64_t> size_histogram() const { return size_histogram_; }
 
-  void save(std::map<std::string, std::vector<double>>& reals,
-            std::map<std::string, std::vector<std::int64_t>>& ints,
-            const std::string& prefix) const;
-  void load(const std::map<std::string, std::vector<double>>& reals,
-            const std::map<std::string, std::vector<std::int64_t>>& ints,
-            const std::string& prefix);
+  /// Checkpoint: names the sums under keys prefix + name through `archive` (a SavingArchive or
+  /// LoadingArchive of src/engine/state_archive.h: any class with their `integers` and
+  /// `kLoading`). Loading throws std::invalid_argument for malformed totals; the archive reports
+  /// missing keys.
+  template <class Archive>
+  void visit(Archive& archive, const std::string& prefix) {
+    std::vector<std::int64_t> totals = {snapshots_, vortices_, grains_in_vortices_, grains_,
+                                        vortex_grains_};
+    archive.integers(prefix + "totals", totals);
+    archive.integers(prefix + "size_histogram", size_histogram_);
+    if constexpr (Archive::kLoading) restore_totals(totals, prefix);
+  }
 
  private:
+  void restore_totals(const std::vector<std::int64_t>& totals, const std::string& prefix);
+
   std::int64_t snapshots_ = 0;
   std::int64_t vortices_ = 0;
   std::int64_t grains_in_vortices_ = 0;

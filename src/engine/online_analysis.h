@@ -93,22 +93,13 @@ class OnlineAnalysis {
     if constexpr (A::kLoading) {
       if (vortices_)
         vortices_ = std::make_unique<VortexAnalysis>(scene_.config, start_box_, radius_by_id(sim_));
-      const auto* data = a.data();
-      if (msd_) msd_->load(data->reals, data->integers, "analysis/msd/");
-      if (vortices_) {
-        vortices_->statistics.load(data->reals, data->integers, "analysis/vortices/");
-        vortices_->pair_correlation.load(data->reals, data->integers, "analysis/g/");
-      }
-      a.integers("analysis/snapshot_frames", snapshot_frames_);
-    } else {
-      auto* data = a.data();
-      if (msd_) msd_->save(data->reals, data->integers, "analysis/msd/");
-      if (vortices_) {
-        vortices_->statistics.save(data->reals, data->integers, "analysis/vortices/");
-        vortices_->pair_correlation.save(data->reals, data->integers, "analysis/g/");
-      }
-      a.integers("analysis/snapshot_frames", snapshot_frames_);
     }
+    if (msd_) msd_->visit(a, "analysis/msd/");
+    if (vortices_) {
+      vortices_->statistics.visit(a, "analysis/vortices/");
+      vortices_->pair_correlation.visit(a, "analysis/g/");
+    }
+    a.integers("analysis/snapshot_frames", snapshot_frames_);
     if (vortices_) {
       a.integers("analysis/vortices/labels", vortices_->labels);
       a.integers("analysis/vortices/label_steps", vortices_->label_steps);
@@ -116,13 +107,10 @@ class OnlineAnalysis {
     }
     a.integer("analysis/next_track_frame", next_track_frame_);
     if constexpr (A::kLoading) {
-      if (tracks_) {
+      if (tracks_)
         tracks_ = std::make_unique<VortexTrackAnalysis>(scene_.config, radius_by_id(sim_));
-        tracks_->tracker.load(a.data()->reals, a.data()->integers, "analysis/tracks/");
-      }
-    } else {
-      if (tracks_) tracks_->tracker.save(a.data()->reals, a.data()->integers, "analysis/tracks/");
     }
+    if (tracks_) tracks_->tracker.visit(a, "analysis/tracks/");
   }
 
  private:

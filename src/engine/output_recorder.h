@@ -67,8 +67,9 @@ class OutputRecorder {
     row_trigger_.visit(a, "driver/row_start_step");
     if constexpr (A::kLoading) {
       checkpoint_rows_.clear();
-      for (const auto& [name, value] : a.data()->integers)
-        if (name.rfind("writer_rows/", 0) == 0) checkpoint_rows_[name.substr(12)] = value.at(0);
+      const std::string prefix = "writer_rows/";
+      for (const std::string& name : a.integer_names(prefix))
+        a.integer(name, checkpoint_rows_[name.substr(prefix.size())]);
     } else {
       for (auto [name, rows] : written_rows_) a.integer("writer_rows/" + name, rows);
     }

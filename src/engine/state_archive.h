@@ -1,7 +1,8 @@
 #pragma once
 // One list of the state's fields serves both directions of a checkpoint: a `visit(archive)` names
 // every field once, and the saving archive writes what the loading archive reads, so the two can
-// never drift apart.
+// never drift apart. The analysis accumulators (src/analysis/) take either archive as a template
+// parameter, so they name their fields the same way without depending on the engine.
 #include <cstdint>
 #include <string>
 #include <type_traits>
@@ -31,8 +32,6 @@ class SavingArchive {
     data_.integers[name].assign(v.begin(), v.end());
   }
   void text(const std::string& name, std::string& v) { data_.texts[name] = v; }
-  /// For modules with their own save(reals, integers, prefix).
-  io::CheckpointData* data() { return &data_; }
 
  private:
   io::CheckpointData& data_;
@@ -61,8 +60,15 @@ class LoadingArchive {
       v[k] = static_cast<typename Vector::value_type>(stored[k]);
   }
   void text(const std::string& name, std::string& v) { v = find(data_.texts, name); }
-  /// For modules with their own load(reals, integers, prefix).
-  const io::CheckpointData* data() const { return &data_; }
+  /// The names of the stored integer fields that start with `prefix`, for fields whose names the
+  /// loading side cannot list itself (ascending).
+  std::vector<std::string> integer_names(const std::string& prefix) const {
+    std::vector<std::string> names;
+    for (auto it = data_.integers.lower_bound(prefix);
+         it != data_.integers.end() && it->first.starts_with(prefix); ++it)
+      names.push_back(it->first);
+    return names;
+  }
 
  private:
   template <class Map>
