@@ -186,7 +186,9 @@ TEST(DelaunayRepair, DenseShearedPackingInvariants) {
   box.offset = 0.37 * box.length;
   for (const double strain : {1e-9, 0.001, 0.01, 0.03}) {
     SCOPED_TRACE(strain);
-    run_sequence(p, box, 8, strain, strain, 36, true);
+    const SequenceCounts counts = run_sequence(p, box, 8, strain, strain, 36, true);
+    // Moves far below a spacing invert no triangle: every frame is a repair, not a rebuild.
+    if (strain <= 0.001) EXPECT_EQ(counts.fallbacks, 0);
   }
 }
 
@@ -284,7 +286,9 @@ TEST(DelaunayRepair, TriangularLatticeSheared) {
   LeesEdwardsBox box;
   const Points p = jittered_lattice(24, 20, 1.0, 0.0, 42, box);
   box.offset = 0.5 * box.length;
-  run_sequence(p, box, 10, 0.02, 0.0, 43, true);
+  // An affine shear keeps every triangle counter-clockwise: repaired by flips on every frame.
+  const SequenceCounts counts = run_sequence(p, box, 10, 0.02, 0.0, 43, true);
+  EXPECT_EQ(counts.fallbacks, 0);
 }
 
 TEST(DelaunayRepair, GrainsOnAndAcrossTheCellEdges) {

@@ -1,7 +1,8 @@
 """Fixtures of the Python package's tests: one quick run of the engine (a 10-d-high cell, 1 strain
 of transient, 4 measured strains, a frame every 0.25 strain and 4 vortex snapshots, which the run
-takes among the saved frames), made once per pytest session, and copies of it for `shearcell
-analyze` to rewrite."""
+takes among the saved frames), made once for all the package's tests, and copies of it for
+`shearcell analyze` to analyse again (it writes analysis.json and /analysis/offline beside the run's
+own results)."""
 
 from __future__ import annotations
 
