@@ -1,6 +1,6 @@
 """Fixtures of the Python package's tests: one quick run of the engine (a 10-d-high cell, 1 strain
 of transient, 4 measured strains, a frame every 0.25 strain and 4 vortex snapshots, which the run
-takes among the saved frames), made once for all the package's tests, and copies of it for
+takes among the saved frames), made once per test module, and copies of it for
 `shearcell analyze` to analyse again (it writes analysis.json and /analysis/offline beside the run's
 own results)."""
 
@@ -31,7 +31,7 @@ def run_engine(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([str(binary), *args], capture_output=True, text=True, timeout=300)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def quick_run(tmp_path_factory) -> Path:
     """The directory of a finished quick run (config.toml, run.h5, summary.json)."""
     out = tmp_path_factory.mktemp("quick") / "run"
@@ -56,7 +56,7 @@ def reanalysed(quick_run, tmp_path):
     return make
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def core():
     """The compiled module; the tests that need it skip when it is not built."""
     import shearcell
