@@ -289,6 +289,43 @@ TEST(PairCorrelation, RejectsBadInput) {
 namespace shearcell {
 namespace {
 
+TEST(PairCorrelation, ACheckpointOfTheEverySnapshotLayoutContinuesCountingEverySnapshot) {
+  // Checkpoints written when every snapshot counted all pairs: a four-entry layout and no
+  // reference counts. A run configured with sparse references continues them as they began.
+  const RandomScene first = random_scene(600, 30), second = random_scene(600, 31);
+  PairCorrelationOptions every = options_for(12.0, true);
+  every.expected_snapshots = 3;
+  every.blocks = 3;
+  every.exact_within = 12.0;  // every bin counted in every snapshot, as those checkpoints did
+  PairCorrelationOptions sparse = every;
+  sparse.reference_every = 2;
+  sparse.exact_within = 3.0;
+  PairCorrelationAccumulator uninterrupted(every), before(every);
+  for (const RandomScene* s : {&first, &second, &first})
+    uninterrupted.add_snapshot(s->x, s->y, s->box, s->vortices.view());
+  before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
+  io::CheckpointData data;
+  SavingArchive saving(data);
+  before.visit(saving, "analysis/gr/");
+  data.integers["analysis/gr/layout"].resize(4);
+  data.integers.erase("analysis/gr/reference_snapshots");
+  PairCorrelationAccumulator resumed(sparse);
+  LoadingArchive loading(data, "checkpoint.h5");
+  resumed.visit(loading, "analysis/gr/");
+  resumed.add_snapshot(second.x, second.y, second.box, second.vortices.view());
+  resumed.add_snapshot(first.x, first.y, first.box, first.vortices.view());
+  const PairCorrelationResult a = uninterrupted.result(), b = resumed.result();
+  EXPECT_EQ(b.reference_snapshots, 3);
+  EXPECT_EQ(a.all_pairs, b.all_pairs);
+  EXPECT_EQ(a.same_pairs, b.same_pairs);
+  EXPECT_EQ(a.vortex_size, b.vortex_size);
+  EXPECT_EQ(a.vortex_size_err, b.vortex_size_err);
+  // Loaded as it is, the same record under the sparse layout would be refused.
+  data.integers["analysis/gr/layout"].push_back(1);
+  EXPECT_THROW(PairCorrelationAccumulator(sparse).visit(loading, "analysis/gr/"),
+               std::invalid_argument);
+}
+
 TEST(PairCorrelation, ReferenceSnapshotsKeepTheNearBinsExact) {
   // Three different snapshots; B counts all pairs beyond 3 d in the first only.
   std::vector<RandomScene> scenes = {random_scene(900, 31), random_scene(900, 32),

@@ -408,8 +408,9 @@ std::vector<std::int64_t> PairCorrelationAccumulator::checkpoint_layout() const 
 
 void PairCorrelationAccumulator::check_checkpoint_layout(
     const std::vector<std::int64_t>& layout, const std::vector<double>& bin_width) const {
-  if (layout != checkpoint_layout() || bin_width.size() != 1 ||
-      bin_width[0] != options_.bin_width) {
+  std::vector<std::int64_t> expected = checkpoint_layout();
+  if (layout.size() == kEverySnapshotLayoutSize) expected.resize(kEverySnapshotLayoutSize);
+  if (layout != expected || bin_width.size() != 1 || bin_width[0] != options_.bin_width) {
     throw std::invalid_argument(
         "g(r) checkpoint: bins, blocks, snapshots, self_pairs or the reference interval differ "
         "from this run's");

@@ -111,7 +111,12 @@ class PairCorrelationAccumulator {
     std::vector<double> width = {options_.bin_width};
     archive.integers(prefix + "layout", layout);
     archive.reals(prefix + "bin_width", width);
-    if constexpr (Archive::kLoading) check_checkpoint_layout(layout, width);
+    // A checkpoint whose layout has four entries was written when every snapshot counted all
+    // pairs: the run continues so (reference interval 1), which is exactly how it began.
+    if constexpr (Archive::kLoading) {
+      if (layout.size() == kEverySnapshotLayoutSize) count_all_pairs_in_every_snapshot();
+      check_checkpoint_layout(layout, width);
+    }
     std::vector<std::int64_t> snapshots = {snapshots_};
     archive.integers(prefix + "snapshots", snapshots);
     archive.integers(prefix + "block_snapshots", block_snapshots_);
@@ -119,7 +124,14 @@ class PairCorrelationAccumulator {
     archive.integers(prefix + "same_pairs", block_same_);
     archive.integers(prefix + "self_all", block_self_all_);
     archive.integers(prefix + "self_same", block_self_same_);
-    archive.integers(prefix + "reference_snapshots", block_reference_snapshots_);
+    if constexpr (Archive::kLoading) {
+      if (archive.integer_names(prefix + "reference_snapshots").empty())
+        block_reference_snapshots_ = block_snapshots_;  // every snapshot was a reference
+      else
+        archive.integers(prefix + "reference_snapshots", block_reference_snapshots_);
+    } else {
+      archive.integers(prefix + "reference_snapshots", block_reference_snapshots_);
+    }
     if constexpr (Archive::kLoading) restore_checkpoint_counters(snapshots);
   }
 
@@ -128,8 +140,14 @@ class PairCorrelationAccumulator {
   void summarise(std::size_t first, std::size_t last, std::vector<double>& all,
                  std::vector<std::int64_t>& same, std::int64_t& self_all,
                  std::int64_t& self_same) const;
-  /// Bins, blocks, expected snapshots, self pairs, reference interval, near bins.
+  /// Bins, blocks, expected snapshots, self pairs, reference interval, near bins; checkpoints
+  /// with only the first four count all pairs in every snapshot.
   std::vector<std::int64_t> checkpoint_layout() const;
+  static constexpr std::size_t kEverySnapshotLayoutSize = 4;
+  void count_all_pairs_in_every_snapshot() {
+    options_.reference_every = 1;
+    near_bins_ = bins_;  // every bin the range's own count, as then
+  }
   void check_checkpoint_layout(const std::vector<std::int64_t>& layout,
                                const std::vector<double>& bin_width) const;
   /// Checks the loaded arrays' sizes against the layout, then sets the snapshot count.

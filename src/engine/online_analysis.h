@@ -105,12 +105,13 @@ class OnlineAnalysis {
       a.integers("analysis/vortices/label_steps", vortices_->label_steps);
       a.integers("analysis/vortices/label_frames", vortices_->label_frames);
     }
-    a.integer("analysis/next_track_frame", next_track_frame_);
-    if constexpr (A::kLoading) {
-      if (tracks_)
+    // Only with tracking on, so checkpoints of runs without it keep the fields they always had.
+    if (tracks_) {
+      a.integer("analysis/next_track_frame", next_track_frame_);
+      if constexpr (A::kLoading)
         tracks_ = std::make_unique<VortexTrackAnalysis>(scene_.config, radius_by_id(sim_));
+      tracks_->tracker.visit(a, "analysis/tracks/");
     }
-    if (tracks_) tracks_->tracker.visit(a, "analysis/tracks/");
   }
 
  private:
