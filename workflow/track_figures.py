@@ -1,6 +1,9 @@
 """The vortex tracks of a sweep against the paper's random walk, from its results.csv alone.
 
-    /usr/bin/python3 workflow/track_figures.py RESULTS.csv --out DIR
+    /usr/bin/python3 workflow/track_figures.py RESULTS.csv [MORE.csv ...] --out DIR
+
+Several results.csv (sweeps of the same scenes at other track intervals) are drawn together; a
+point named in more than one is taken from the first file that has it done.
 
 Kharel & Rognon read a vortex life-time t_v ~ d / (gamma_dot l) ~ sqrt(t_i / gamma_dot) and a step
 s ~ 0.3 d off the MSD; the engine's tracks (analysis.tracking, docs/physics.md "Vortex tracks")
@@ -10,6 +13,8 @@ measure them directly. Each figure is a PNG with the data it draws beside it as 
                               crossover strain (the paper's indirect reading of t_v)
     lifetime_ti.png           t_v / t_i against sqrt(t_i / gamma_dot) = (gamma_dot t_i)^-1/2, with t_v = that
     lifetime_vs_interval.png  t_v gamma_dot against the track interval, one line per I and H
+    lifetime_vs_interval_ti.png  the same in t_i units: t_v / t_i against interval / t_i, with each
+                              I's sqrt(t_i / gamma_dot) and the one-frame line t_v = interval
     lifetime_frames.png       t_v / interval (frames a track lasts) against I, one line per interval
     step.png                  s / d against I, with s = 0.3 d
     rotation.png              omega / gamma_dot against I, with the mean flow's -1/2
@@ -120,6 +125,16 @@ def load_points(results: Path) -> list[Point]:
     if absent:
         raise InputError(f"{results}: no column {', '.join(absent)} (want a sweep's results.csv)")
     return [Point(name=r["point"], done=r["status"] == "done", row=r) for r in rows]
+
+
+def merge_points(tables: list[list[Point]]) -> list[Point]:
+    """The points of several tables in order; a name seen twice keeps its first done row."""
+    merged: dict[str, Point] = {}
+    for points in tables:
+        for p in points:
+            if p.name not in merged or (p.done and not merged[p.name].done):
+                merged[p.name] = p
+    return list(merged.values())
 
 
 @dataclasses.dataclass
@@ -298,6 +313,48 @@ def lifetime_vs_interval(points: list[Point], out: Path, markers) -> Entry:
                  len(drawn), note)
 
 
+def lifetime_vs_interval_ti(points: list[Point], out: Path, markers) -> Entry:
+    """Lifetime and interval in t_i: a renewal time of the detection that does not depend on I puts
+    every I on one curve, while the paper's t_v = sqrt(t_i / gamma_dot) differs by I."""
+    main = [p for p in points if p.main_overlap]
+    drawn, note = missing_text(main, lambda p: finite(p.value("vortex_lifetime_ti"), p.interval))
+    interval_ti = lambda p: p.interval / p.shear_rate_ti  # noqa: E731
+    groups: dict[tuple[float, float], list[Point]] = {}
+    for p in drawn:
+        groups.setdefault((p.height, p.target_i), []).append(p)
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    cmap = plt.get_cmap("viridis")
+    i_values = sorted({k[1] for k in groups})
+    log_span = math.log(max(i_values) / min(i_values)) if len(i_values) > 1 else 1.0
+    xs = [interval_ti(p) for p in drawn]
+    for (h, i), ps in sorted(groups.items()):
+        ps.sort(key=lambda p: p.interval)
+        colour = cmap(math.log(i / min(i_values)) / log_span if len(i_values) > 1 else 0.5)
+        ax.plot([interval_ti(p) for p in ps], [p.value("vortex_lifetime_ti") for p in ps], marker=markers.get(h, "o"),
+                color=colour, mfc="none" if h != min(k[0] for k in groups) else colour, lw=1, ms=5,
+                label=f"I = {i:g}, H = {h:g}")
+        if h == min(k[0] for k in groups):
+            ax.axhline(i ** -0.5, color=colour, ls="-.", lw=0.8)
+    if xs:
+        line = [min(xs) * 0.8, max(xs) * 1.25]
+        ax.plot(line, line, "k:", lw=1, label="one frame")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"track interval / $t_i$")
+    ax.set_ylabel(r"$t_v / t_i$ (tracked lifetime)")
+    ax.set_title(r"dash-dot: $\sqrt{t_i/\dot\gamma}$ of each I (paper's $t_v$ scale)", fontsize=8)
+    if groups:
+        ax.legend(fontsize=5, ncol=2, loc="upper left")
+    finish(fig, ax, out / "lifetime_vs_interval_ti.png", note)
+    write_csv(out / "lifetime_vs_interval_ti.csv",
+              ["point", "inertial_number", "cell_height", "track_interval", "track_interval_ti", "lifetime_ti",
+               "lifetime_ti_err", "sqrt_ti_over_shear_rate"],
+              [[p.name, p.target_i, p.height, p.interval, interval_ti(p), p.value("vortex_lifetime_ti"),
+                p.value("vortex_lifetime_ti_err"), p.shear_rate_ti ** -0.5] for ps in groups.values() for p in ps])
+    return Entry("lifetime_vs_interval_ti.png", "t_v / t_i against the track interval / t_i, per I and H (overlap 0.5)",
+                 len(drawn), note)
+
+
 def per_i_figure(points: list[Point], out: Path, colours, markers, stem: str, what: str, key: str, ylabel: str,
                  reference: float | None, reference_label: str, main_only: bool = True, scale_y: str = "linear",
                  y_of=None, err_of=None, header: str = "value") -> Entry:
@@ -402,11 +459,11 @@ def table(points: list[Point], out: Path) -> None:
 
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description="figures of the vortex tracks of a sweep (results.csv)")
-    ap.add_argument("results", type=Path, help="the sweep's results.csv")
+    ap.add_argument("results", type=Path, nargs="+", help="the sweep's results.csv (several: drawn together)")
     ap.add_argument("--out", type=Path, required=True, help="directory for the PNGs, their CSVs and index.txt")
     args = ap.parse_args(argv)
     try:
-        points = load_points(args.results)
+        points = merge_points([load_points(r) for r in args.results])
     except InputError as e:
         print(f"track_figures.py: {e}", file=sys.stderr)
         return 2
@@ -417,6 +474,7 @@ def main(argv: list[str]) -> int:
         lifetime_vs_size(points, args.out, colours, markers),
         lifetime_ti(points, args.out, colours, markers),
         lifetime_vs_interval(points, args.out, markers),
+        lifetime_vs_interval_ti(points, args.out, markers),
         per_i_figure(points, args.out, colours, markers, "lifetime_frames",
                      "frames a track lasts (t_v gamma_dot / interval) against I (overlap 0.5)", "vortex_lifetime",
                      "t_v gamma_dot / interval (frames)", None, "", scale_y="log",

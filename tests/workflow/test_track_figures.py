@@ -15,7 +15,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "workflow" / "track_figures.py"
-FIGURES = ["lifetime_vs_size", "lifetime_ti", "lifetime_vs_interval", "lifetime_frames", "step", "rotation"]
+FIGURES = ["lifetime_vs_size", "lifetime_ti", "lifetime_vs_interval", "lifetime_vs_interval_ti", "lifetime_frames",
+           "step", "rotation"]
 
 
 def synthetic_row(i: float, h: float, interval: float, overlap: float = 0.5, status: str = "done", **over) -> dict:
@@ -47,9 +48,10 @@ def write_results(path: Path, rows: list[dict]) -> Path:
     return path
 
 
-def run(results: Path, out: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(SCRIPT), str(results), "--out", str(out)], capture_output=True,
-                          text=True, timeout=120)
+def run(results: Path | list[Path], out: Path) -> subprocess.CompletedProcess:
+    files = [str(r) for r in (results if isinstance(results, list) else [results])]
+    return subprocess.run([sys.executable, str(SCRIPT), *files, "--out", str(out)], capture_output=True, text=True,
+                          timeout=120)
 
 
 def read_csv(path: Path) -> list[dict]:
@@ -152,6 +154,23 @@ def test_overlap_figure_where_the_threshold_was_varied(tmp_path, sweep_rows):
     # The main figures keep to the main threshold.
     assert all("overlap0.5" in r["point"] for r in read_csv(out / "lifetime_vs_size.csv"))
     assert index(out)["overlap.png"][1] == "6"
+
+
+def test_several_tables_are_drawn_together(tmp_path, sweep_rows):
+    fine = [synthetic_row(0.01, 20.0, v) for v in (2e-4, 1e-4)]
+    # A point of the first table again, not run in the second: the first table's row is kept.
+    fine.append(synthetic_row(0.1, 20.0, 0.01, status="missing"))
+    out = tmp_path / "figures"
+    r = run([write_results(tmp_path / "results.csv", sweep_rows), write_results(tmp_path / "fine.csv", fine)], out)
+    assert r.returncode == 0, r.stderr
+    rows = read_csv(out / "lifetime_vs_interval_ti.csv")
+    line = sorted((float(r["track_interval"]), r) for r in rows if r["point"].startswith("I0.01_H20"))
+    assert [v for v, _ in line] == [1e-4, 2e-4, 0.002, 0.01]
+    for v, row in line:
+        assert float(row["track_interval_ti"]) == pytest.approx(v / (0.01 * 0.99))
+        assert float(row["sqrt_ti_over_shear_rate"]) == pytest.approx((0.01 * 0.99) ** -0.5)
+    assert any(r["point"].startswith("I0.1_H20_track_interval0.01_") for r in rows)
+    assert index(out)["lifetime_vs_interval_ti.png"][1] == "7"
 
 
 def test_bad_input_is_refused(tmp_path):
