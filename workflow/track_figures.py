@@ -201,7 +201,7 @@ def legend(ax, points: list[Point], colours, markers, extra=()) -> None:
         handles.append(plt.Line2D([], [], ls="", marker="o", color="grey", mfc="none", label="overlap != 0.5"))
     handles += list(extra)
     if handles:
-        ax.legend(handles=handles, fontsize=7, loc="best")
+        ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
 
 
 def finish(fig, ax, path: Path, note: str) -> None:
@@ -217,7 +217,7 @@ def lifetime_vs_size(points: list[Point], out: Path, colours, markers) -> Entry:
     main = [p for p in points if p.main_overlap]
     drawn, note = missing_text(main, lambda p: finite(p.value("vortex_lifetime"), p.value("vortex_size"))
                                and p.value("vortex_size") > 0)
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
     draw(ax, drawn, lambda p: 1 / p.value("vortex_size"), lambda p: p.value("vortex_lifetime"),
          lambda p: p.value("vortex_lifetime_err"), colours, markers)
     # The MSD crossover is one per run: draw it once per (I, H), from the first interval's row.
@@ -255,7 +255,7 @@ def lifetime_ti(points: list[Point], out: Path, colours, markers) -> Entry:
     main = [p for p in points if p.main_overlap]
     drawn, note = missing_text(main, lambda p: math.isfinite(p.value("vortex_lifetime_ti")))
     x_of = lambda p: p.shear_rate_ti ** -0.5  # noqa: E731 -- sqrt(t_i / gamma_dot) in t_i
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
     draw(ax, drawn, x_of, lambda p: p.value("vortex_lifetime_ti"), lambda p: p.value("vortex_lifetime_ti_err"),
          colours, markers)
     xs = [x_of(p) for p in drawn]
@@ -282,7 +282,7 @@ def lifetime_vs_interval(points: list[Point], out: Path, markers) -> Entry:
     groups: dict[tuple[float, float], list[Point]] = {}
     for p in drawn:
         groups.setdefault((p.height, p.target_i), []).append(p)
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
     cmap = plt.get_cmap("viridis")
     i_values = sorted({k[1] for k in groups})
     log_span = math.log(max(i_values) / min(i_values)) if len(i_values) > 1 else 1.0
@@ -302,7 +302,7 @@ def lifetime_vs_interval(points: list[Point], out: Path, markers) -> Entry:
     ax.set_xlabel("track interval (strain)")
     ax.set_ylabel(r"$t_v \dot\gamma$ (tracked lifetime, strain)")
     if groups:
-        ax.legend(fontsize=5, ncol=2, loc="upper left")
+        ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.02, 0.5))
     finish(fig, ax, out / "lifetime_vs_interval.png", note)
     write_csv(out / "lifetime_vs_interval.csv",
               ["point", "inertial_number", "cell_height", "track_interval", "lifetime_strain", "lifetime_strain_err",
@@ -322,7 +322,7 @@ def lifetime_vs_interval_ti(points: list[Point], out: Path, markers) -> Entry:
     groups: dict[tuple[float, float], list[Point]] = {}
     for p in drawn:
         groups.setdefault((p.height, p.target_i), []).append(p)
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
     cmap = plt.get_cmap("viridis")
     i_values = sorted({k[1] for k in groups})
     log_span = math.log(max(i_values) / min(i_values)) if len(i_values) > 1 else 1.0
@@ -344,7 +344,7 @@ def lifetime_vs_interval_ti(points: list[Point], out: Path, markers) -> Entry:
     ax.set_ylabel(r"$t_v / t_i$ (tracked lifetime)")
     ax.set_title(r"dash-dot: $\sqrt{t_i/\dot\gamma}$ of each I (paper's $t_v$ scale)", fontsize=8)
     if groups:
-        ax.legend(fontsize=5, ncol=2, loc="upper left")
+        ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.02, 0.5))
     finish(fig, ax, out / "lifetime_vs_interval_ti.png", note)
     write_csv(out / "lifetime_vs_interval_ti.csv",
               ["point", "inertial_number", "cell_height", "track_interval", "track_interval_ti", "lifetime_ti",
@@ -362,7 +362,7 @@ def per_i_figure(points: list[Point], out: Path, colours, markers, stem: str, wh
     y_of = y_of or (lambda p: p.value(key))
     err_of = err_of or (lambda p: p.value(key + "_err"))
     drawn, note = missing_text(chosen, lambda p: math.isfinite(y_of(p)))
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
     draw(ax, drawn, lambda p: p.measured_i, y_of, err_of, colours, markers)
     extra = []
     if reference is not None:
@@ -391,7 +391,7 @@ def overlap_figure(points: list[Point], out: Path, colours) -> Entry | None:
         return None
     chosen = [p for p in points if (p.target_i, p.height) in scenes]
     drawn, note = missing_text(chosen, lambda p: math.isfinite(p.value("vortex_lifetime")))
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
     groups: dict[tuple[float, float, float], list[Point]] = {}
     for p in drawn:
         groups.setdefault((p.target_i, p.height, p.interval), []).append(p)
