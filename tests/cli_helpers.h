@@ -12,6 +12,25 @@
 
 namespace shearcell::testing {
 
+/// A small scene (about 80 grains, frames every 0.1 strain, 4 vortex snapshots) that runs end to
+/// end in a few seconds.
+inline constexpr const char* kTinyScene = R"(
+[cell]
+height = 8.0
+aspect = 1.25
+[flow]
+inertial_number = 0.1
+[run]
+steady_strain = 0.3
+measure_strain = 0.6
+[output]
+frame_interval = 0.1
+checkpoint_minutes = 100.0
+[analysis]
+snapshots = 4
+fit_from = 0.05
+)";
+
 struct CommandResult {
   int status = -1;
   std::string err;

@@ -21,23 +21,7 @@ using testing::read_text;
 using testing::shearcell;
 using testing::write_text;
 
-// A small scene (about 80 grains) that runs end to end in a few seconds.
-const char* kTinyScene = R"(
-[cell]
-height = 8.0
-aspect = 1.25
-[flow]
-inertial_number = 0.1
-[run]
-steady_strain = 0.3
-measure_strain = 0.6
-[output]
-frame_interval = 0.1
-checkpoint_minutes = 100.0
-[analysis]
-snapshots = 4
-fit_from = 0.05
-)";
+using testing::kTinyScene;
 
 struct BadInput {
   const char* name;

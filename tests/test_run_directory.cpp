@@ -19,28 +19,11 @@ using testing::read_text;
 using testing::shearcell;
 using testing::write_text;
 
-const char* kScene = R"(
-[cell]
-height = 8.0
-aspect = 1.25
-[flow]
-inertial_number = 0.1
-[run]
-steady_strain = 0.3
-measure_strain = 0.6
-[output]
-frame_interval = 0.1
-checkpoint_minutes = 100.0
-[analysis]
-snapshots = 4
-fit_from = 0.05
-)";
-
 class RunDirectory : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fresh_directory(::testing::UnitTest::GetInstance()->current_test_info()->name());
-    write_text(dir_ / "scene.toml", kScene);
+    write_text(dir_ / "scene.toml", testing::kTinyScene);
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
   testing::CommandResult run(const std::string& args) {

@@ -18,6 +18,7 @@
 #include "src/config/config_loader.h"
 #include "src/core/errors.h"
 #include "src/engine/offline_analysis.h"
+#include "src/engine/output_recorder.h"
 #include "src/engine/run_context.h"
 #include "src/engine/run_driver.h"
 #include "src/engine/scene.h"
@@ -143,13 +144,7 @@ int run_main(int argc, char** argv) {
       if (out_dir.empty())
         throw shearcell::InputError(
             "run --resume without a config: --out DIR is required (the run to continue)");
-      if (!std::filesystem::exists(std::filesystem::path(out_dir) / "checkpoint.h5"))
-        throw shearcell::InputError(
-            "--resume --out " + out_dir + ": no checkpoint.h5 there" +
-            (std::filesystem::exists(std::filesystem::path(out_dir) / "run.h5")
-                 ? " (the run stopped before its first checkpoint): run it again without "
-                   "--resume, which starts it afresh in this directory"
-                 : std::string(" (not a run directory)")));
+      shearcell::OutputRecorder::require_checkpoint(out_dir);  // before reading its config
       config_path = (std::filesystem::path(out_dir) / "config.toml").string();
       if (!std::filesystem::exists(config_path))
         throw shearcell::InputError("--resume --out " + out_dir + ": " + config_path +

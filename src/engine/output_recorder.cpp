@@ -24,6 +24,16 @@ OutputRecorder::OutputRecorder(const RunContext& run)
     frame_offsets_ = frame_strains(c.run.measure_strain, *c.output.frame_interval);
 }
 
+void OutputRecorder::require_checkpoint(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  if (fs::exists(dir / "checkpoint.h5")) return;
+  throw InputError("--resume: " + (dir / "checkpoint.h5").string() + " does not exist" +
+                   (fs::exists(dir / "run.h5")
+                        ? " (the run stopped before its first checkpoint): run it again without "
+                          "--resume, which starts it afresh in this directory"
+                        : " (not a run directory)"));
+}
+
 void OutputRecorder::check_directory(const RunOptions& options) {
   namespace fs = std::filesystem;
   const fs::path dir = options.out_dir;
@@ -45,12 +55,7 @@ void OutputRecorder::check_directory(const RunOptions& options) {
     throw InputError("--out " + dir.string() + " already holds a run (" +
                      (has_checkpoint ? "checkpoint.h5" : "summary.json") +
                      "): pass --resume to continue it, or choose another --out");
-  if (options.resume && !has_checkpoint)
-    throw InputError("--resume: " + (dir / "checkpoint.h5").string() + " does not exist" +
-                     (fs::exists(dir / "run.h5")
-                          ? " (the run stopped before its first checkpoint): run it again "
-                            "without --resume, which starts it afresh in this directory"
-                          : ""));
+  if (options.resume) require_checkpoint(dir);
   // A run stopped before its first checkpoint (killed, or a crash) cannot be continued: a fresh
   // run takes the directory over, replacing its run.h5 and config.toml.
   if (!options.resume && fs::exists(dir / "run.h5") && !options.quiet)

@@ -41,6 +41,8 @@ class OutputRecorder {
   explicit OutputRecorder(const RunContext& run);
   /// Refuses (InputError) an output directory that cannot be written, holds a run without
   /// --resume, or holds no checkpoint with it; before any work.
+  /// Throws InputError, saying why and what to do, unless `dir` holds a checkpoint to resume.
+  static void require_checkpoint(const std::filesystem::path& dir);
   static void check_directory(const RunOptions& options);
   /// A fresh run: config.toml and an empty run.h5 with the grains' diameters.
   void create_files(const RunContext& run, const std::string& config_text);

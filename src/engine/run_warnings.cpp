@@ -2,23 +2,10 @@
 
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <variant>
 
 namespace shearcell {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-/// A numeric summary value (integers and booleans included); NaN when absent or not a number.
-double number(const io::SummaryJson& summary, std::string_view key) {
-  const io::SummaryJson::Value* value = summary.find(key);
-  if (value == nullptr) return kNaN;
-  if (const auto* real = std::get_if<double>(value)) return *real;
-  if (const auto* integer = std::get_if<std::int64_t>(value)) return static_cast<double>(*integer);
-  if (const auto* flag = std::get_if<bool>(value)) return *flag ? 1.0 : 0.0;
-  return kNaN;
-}
 
 std::string text(const io::SummaryJson& summary, std::string_view key) {
   const io::SummaryJson::Value* value = summary.find(key);
@@ -63,7 +50,7 @@ void steady_warnings(const io::SummaryJson& s, const SceneConfig& c,
 void target_warnings(const io::SummaryJson& s, const SceneConfig& c, TargetTolerance t,
                      std::vector<std::string>& out) {
   if (!c.flow.pressure_control) return;
-  const double p = number(s, "pressure_ratio"), p_err = number(s, "pressure_ratio_err");
+  const double p = s.number("pressure_ratio"), p_err = s.number("pressure_ratio_err");
   const std::string tolerance = "more than " + shown(t.standard_errors) + " standard errors plus " +
                                 shown(100 * t.relative) + " %";
   if (off_target(p, p_err, 1.0, t))
@@ -71,7 +58,7 @@ void target_warnings(const io::SummaryJson& s, const SceneConfig& c, TargetToler
                   tolerance + ": the cell did not hold the normal stress (flow.inertial_number = " +
                   shown(c.flow.inertial_number) +
                   " may be beyond what the servo sustains; see flow.servo_gain)");
-  const double i = number(s, "inertial_number"), i_err = number(s, "inertial_number_err");
+  const double i = s.number("inertial_number"), i_err = s.number("inertial_number_err");
   const double target = c.flow.inertial_number;
   if (off_target(i, i_err, target, t))
     out.push_back("measured I = " + with_error(i, i_err) +
@@ -87,14 +74,14 @@ void msd_warnings(const io::SummaryJson& s, const SceneConfig& c, std::vector<st
       shown(c.analysis.fit_from) +
       " to a fifth of the window (run.measure_strain = " + shown(c.run.measure_strain) + " gives " +
       shown(fit_until) + ")";
-  if (!std::isfinite(number(s, "diffusivity"))) {
+  if (!std::isfinite(s.number("diffusivity"))) {
     if (fit_until <= c.analysis.fit_from)
       out.push_back("diffusivity is null: " + fit_range + "; raise run.measure_strain above " +
                     shown(5.0 * c.analysis.fit_from) + " or lower analysis.fit_from");
     else
       out.push_back("diffusivity is null: fewer than two MSD lags lie in its fit range (" +
                     fit_range + "); lengthen run.measure_strain");
-  } else if (!std::isfinite(number(s, "diffusivity_err"))) {
+  } else if (!std::isfinite(s.number("diffusivity_err"))) {
     out.push_back("diffusivity_err is null: a block of the window had no lag in the fit range (" +
                   fit_range + "); lengthen run.measure_strain");
   }
@@ -103,20 +90,20 @@ void msd_warnings(const io::SummaryJson& s, const SceneConfig& c, std::vector<st
 void vortex_warnings(const io::SummaryJson& s, const SceneConfig& c,
                      std::vector<std::string>& out) {
   if (!c.analysis.vortices || !s.contains("vortex_snapshots")) return;
-  const double snapshots = number(s, "vortex_snapshots");
+  const double snapshots = s.number("vortex_snapshots");
   if (snapshots < static_cast<double>(c.analysis.snapshots))
     out.push_back(
         "the vortex statistics used " + shown(snapshots) +
         " snapshots, fewer than analysis.snapshots = " + std::to_string(c.analysis.snapshots) +
         " (the window has fewer steps than snapshots; lengthen run.measure_strain)");
-  if (!std::isfinite(number(s, "vortex_size")))
+  if (!std::isfinite(s.number("vortex_size")))
     out.push_back(
         "vortex_size is null: no pair of grains shared a vortex in any snapshot "
         "(vortex_count = " +
-        shown(number(s, "vortex_count")) +
+        shown(s.number("vortex_count")) +
         "); at high I jammed triplets are rare: more analysis.snapshots or a longer "
         "window");
-  else if (!std::isfinite(number(s, "vortex_size_err")))
+  else if (!std::isfinite(s.number("vortex_size_err")))
     out.push_back(
         "vortex_size_err is null: fewer than two blocks of snapshots gave a size; raise "
         "analysis.snapshots or run.measure_strain");
@@ -139,7 +126,7 @@ std::string result_block(const io::SummaryJson& summary, const std::filesystem::
     if (!summary.contains(key)) return std::string();
     const std::string err = std::string(key) + "_err";
     return "  " + std::string(label) + " " +
-           with_error(number(summary, key), number(summary, err.c_str())) + unit + "\n";
+           with_error(summary.number(key), summary.number(err.c_str())) + unit + "\n";
   };
   std::string b = "result: " + out_dir.string() + "\n";
   b += line("I (measured)     ", "inertial_number", "");
@@ -149,8 +136,8 @@ std::string result_block(const io::SummaryJson& summary, const std::filesystem::
   b += line("D / (d^2 gd)     ", "diffusivity_over_d2_gammadot", "");
   b += line("vortex size l    ", "vortex_size", " d");
   const std::string end = text(summary, "steady_end");
-  b += "  steady state      " + end + " at strain " + shown(number(summary, "strain_steady")) +
-       ", then " + shown(number(summary, "strain_measured")) + " strains measured\n";
+  b += "  steady state      " + end + " at strain " + shown(summary.number("strain_steady")) +
+       ", then " + shown(summary.number("strain_measured")) + " strains measured\n";
   return b;
 }
 

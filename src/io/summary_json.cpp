@@ -5,6 +5,7 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "src/core/errors.h"
@@ -174,17 +175,29 @@ SummaryJson SummaryJson::read(const std::filesystem::path& path) {
   return parse(contents.str(), path.string());
 }
 
+namespace {
+
+/// A numeric value (booleans as 0/1), or nullopt for strings and lists.
+std::optional<double> as_number(const SummaryJson::Value& value) {
+  if (const auto* real = std::get_if<double>(&value)) return *real;
+  if (const auto* integer = std::get_if<std::int64_t>(&value)) return static_cast<double>(*integer);
+  if (const auto* flag = std::get_if<bool>(&value)) return *flag ? 1.0 : 0.0;
+  return std::nullopt;
+}
+
+}  // namespace
+
+double SummaryJson::number(std::string_view key) const {
+  const Value* value = find(key);
+  const std::optional<double> n = value ? as_number(*value) : std::nullopt;
+  return n.value_or(std::numeric_limits<double>::quiet_NaN());
+}
+
 std::map<std::string, double> SummaryJson::read_numbers(const std::filesystem::path& path) {
   const SummaryJson summary = read(path);
   std::map<std::string, double> numbers;
   for (const auto& [key, value] : summary.entries()) {
-    if (const auto* real = std::get_if<double>(&value)) {
-      numbers[key] = *real;
-    } else if (const auto* integer = std::get_if<std::int64_t>(&value)) {
-      numbers[key] = static_cast<double>(*integer);
-    } else if (const auto* flag = std::get_if<bool>(&value)) {
-      numbers[key] = *flag ? 1.0 : 0.0;
-    }
+    if (const std::optional<double> n = as_number(value)) numbers[key] = *n;
   }
   return numbers;
 }

@@ -39,6 +39,9 @@ class SummaryJson {
   bool contains(std::string_view key) const;
   /// The value of `key`, or nullptr.
   const Value* find(std::string_view key) const;
+  /// The value of `key` as a number (integers and booleans too); NaN when absent, null or not a
+  /// number.
+  double number(std::string_view key) const;
   const std::vector<std::pair<std::string, Value>>& entries() const { return entries_; }
 
   /// The object, one key per line, ending in a newline.
