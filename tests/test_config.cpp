@@ -38,7 +38,7 @@ bool same(const T& a, const T& b) {
 
 // Written out field by field, independently of the schema table, so a field the table forgets
 // shows up here. Update it (and kKeyCount) together with scene_config.h.
-constexpr std::size_t kKeyCount = 43;
+constexpr std::size_t kKeyCount = 45;
 #define EXPECT_SAME_FIELD(field) EXPECT_TRUE(same(a.field, b.field)) << #field
 void expect_identical(const SceneConfig& a, const SceneConfig& b) {
   EXPECT_SAME_FIELD(grains.diameter);
@@ -83,6 +83,8 @@ void expect_identical(const SceneConfig& a, const SceneConfig& b) {
   EXPECT_SAME_FIELD(analysis.pair_weight);
   EXPECT_SAME_FIELD(analysis.pair_distance);
   EXPECT_SAME_FIELD(analysis.exact_pairs_within);
+  EXPECT_SAME_FIELD(analysis.near_pair_interval);
+  EXPECT_SAME_FIELD(analysis.far_pairs);
   EXPECT_SAME_FIELD(analysis.reference_pairs);
   EXPECT_SAME_FIELD(analysis.tracking);
   EXPECT_SAME_FIELD(analysis.track_interval);
@@ -498,8 +500,8 @@ SceneConfig every_key_changed() {
   config.output.frame_interval = 0.125;
   config.output.checkpoint_minutes = 0.05;
   config.output.observable_interval = 3.0;
-  config.analysis = {false,   false,     250, 0.5, 0.025, false, "touching",
-                     "count", "contact", 4.5, 2e8, true,  0.02,  0.3};
+  config.analysis = {false,     false, 250, 0.5,       0.025, false, "touching", "count",
+                     "contact", 4.5,   3,   "counted", 2e8,   true,  0.02,       0.3};
   return config;
 }
 

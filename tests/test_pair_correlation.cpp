@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -381,6 +382,146 @@ TEST(PairCorrelation, ReferenceIntervalFollowsThePairBudget) {
   EXPECT_EQ(reference_interval(3619, 100, 5e7), 15);
   EXPECT_EQ(reference_interval(14600, 100, 5e7), 100);  // one reference at least
   EXPECT_EQ(reference_interval(14600, 1, 5e7), 1);
+}
+
+}  // namespace
+}  // namespace shearcell
+
+namespace shearcell {
+namespace {
+
+PairCorrelationOptions homogeneous_options(double exact_within, std::int64_t near_every) {
+  PairCorrelationOptions o = options_for(12.0, true);
+  o.far_pairs = FarPairs::Homogeneous;
+  o.exact_within = exact_within;
+  o.near_every = near_every;
+  return o;
+}
+
+TEST(PairCorrelationHomogeneous, FarBinsHoldTheEvenCountOfEachSnapshotsCell) {
+  RandomScene a = random_scene(900, 51), b = random_scene(900, 52);
+  b.box.height = 24.0;  // the second snapshot's cell is smaller: its own density counts
+  PairCorrelationAccumulator accumulator(homogeneous_options(3.0, 1));
+  accumulator.add_snapshot(a.x, a.y, a.box, a.vortices.view());
+  accumulator.add_snapshot(b.x, b.y, b.box, b.vortices.view());
+  const PairCorrelationResult r = accumulator.result();
+  EXPECT_EQ(r.reference_snapshots, 0);
+  const double pairs = 0.5 * 900.0 * 899.0;
+  for (std::size_t bin = 30; bin < r.all_pairs_per_window.size(); ++bin) {
+    const double r1 = 0.1 * static_cast<double>(bin), r2 = r1 + 0.1;
+    const double annulus = std::numbers::pi * (r2 * r2 - r1 * r1);
+    const double expected = pairs * annulus / (a.box.length * a.box.height) +
+                            pairs * annulus / (b.box.length * b.box.height);
+    EXPECT_NEAR(r.all_pairs_per_window[bin], expected, 1e-9 * expected) << "bin " << bin;
+    EXPECT_EQ(r.all_pairs[bin], 0) << "bin " << bin;  // nothing counted beyond 3 d
+  }
+  EXPECT_GT(r.all_pairs[29], 0);  // the near bins are counted
+}
+
+TEST(PairCorrelationHomogeneous, EvenCountAgreesWithCountedPairsOfUniformPoints) {
+  // Independent uniform points in a sheared cell: the counted far bins scatter about the even
+  // count by their Poisson noise, across the boundary's shifted images too.
+  PairCorrelationOptions counted = options_for(12.0, true);
+  counted.exact_within = 3.0;
+  PairCorrelationAccumulator homogeneous(homogeneous_options(3.0, 1)), exact(counted);
+  for (std::uint64_t seed = 60; seed < 64; ++seed) {
+    const RandomScene s = random_scene(2000, seed);
+    homogeneous.add_snapshot(s.x, s.y, s.box, s.vortices.view());
+    exact.add_snapshot(s.x, s.y, s.box, s.vortices.view());
+  }
+  const PairCorrelationResult h = homogeneous.result(), c = exact.result();
+  // Summed over 1 d rings, so that each holds thousands of pairs.
+  for (std::size_t ring = 3; ring < 12; ++ring) {
+    double even = 0.0, found = 0.0;
+    for (std::size_t bin = 10 * ring; bin < 10 * ring + 10; ++bin) {
+      even += h.all_pairs_per_window[bin];
+      found += c.all_pairs_per_window[bin];
+    }
+    EXPECT_NEAR(found, even, 5.0 * std::sqrt(even)) << "ring " << ring;
+  }
+  EXPECT_EQ(h.same_pairs, c.same_pairs);
+}
+
+TEST(PairCorrelationHomogeneous, NearBinsEveryKthSnapshotScaleToTheWindow) {
+  // One snapshot repeated: counting its near bins in 3 of 9 snapshots and scaling by 9 / 3 gives
+  // exactly the counts of every snapshot, and so the same g and l.
+  const RandomScene s = random_scene(900, 71);
+  PairCorrelationOptions every = homogeneous_options(3.0, 1), sparse = homogeneous_options(3.0, 4);
+  every.expected_snapshots = sparse.expected_snapshots = 9;
+  every.blocks = sparse.blocks = 3;
+  PairCorrelationAccumulator a(every), b(sparse);
+  for (int k = 0; k < 9; ++k) {
+    a.add_snapshot(s.x, s.y, s.box, s.vortices.view());
+    b.add_snapshot(s.x, s.y, s.box, s.vortices.view());
+  }
+  const PairCorrelationResult ra = a.result(), rb = b.result();
+  for (std::size_t bin = 0; bin < 30; ++bin) {
+    EXPECT_EQ(rb.all_pairs[bin] * 3, ra.all_pairs[bin]) << "bin " << bin;  // snapshots 0, 4, 8
+    EXPECT_DOUBLE_EQ(rb.all_pairs_per_window[bin], ra.all_pairs_per_window[bin]);
+  }
+  EXPECT_DOUBLE_EQ(rb.vortex_size, ra.vortex_size);
+  ASSERT_EQ(rb.block_vortex_size.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k)
+    EXPECT_DOUBLE_EQ(rb.block_vortex_size[k], ra.block_vortex_size[k]);
+}
+
+TEST(PairCorrelationHomogeneous, SaveLoadMidStreamIsIdentical) {
+  const RandomScene first = random_scene(600, 80), second = random_scene(600, 81);
+  PairCorrelationOptions options = homogeneous_options(3.0, 2);
+  options.expected_snapshots = 4;
+  options.blocks = 2;
+  const std::vector<const RandomScene*> order = {&first, &second, &second, &first};
+  PairCorrelationAccumulator uninterrupted(options), before(options), resumed(options);
+  for (const RandomScene* s : order)
+    uninterrupted.add_snapshot(s->x, s->y, s->box, s->vortices.view());
+  before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
+  io::CheckpointData data;
+  SavingArchive saving(data);
+  before.visit(saving, "analysis/gr/");
+  LoadingArchive loading(data, "checkpoint.h5");
+  resumed.visit(loading, "analysis/gr/");
+  for (std::size_t k = 1; k < order.size(); ++k)
+    resumed.add_snapshot(order[k]->x, order[k]->y, order[k]->box, order[k]->vortices.view());
+  const PairCorrelationResult a = uninterrupted.result(), b = resumed.result();
+  EXPECT_EQ(a.all_pairs, b.all_pairs);
+  EXPECT_EQ(a.all_pairs_per_window, b.all_pairs_per_window);
+  EXPECT_EQ(a.vortex_size, b.vortex_size);
+  EXPECT_EQ(a.vortex_size_err, b.vortex_size_err);
+  // A run whose far bins are counted refuses the checkpoint.
+  PairCorrelationOptions other = options;
+  other.far_pairs = FarPairs::Counted;
+  PairCorrelationAccumulator counted(other);
+  LoadingArchive again(data, "checkpoint.h5");
+  EXPECT_THROW(counted.visit(again, "analysis/gr/"), std::invalid_argument);
+}
+
+TEST(PairCorrelationHomogeneous, ACheckpointWithCountedFarBinsContinuesCountingThem) {
+  // A checkpoint of the six-entry layout (far bins counted, near bins in every snapshot) loaded
+  // by a run configured for homogeneous far bins continues as it began.
+  const RandomScene first = random_scene(600, 90), second = random_scene(600, 91);
+  PairCorrelationOptions counted = options_for(12.0, true);
+  counted.exact_within = 3.0;
+  counted.reference_every = 2;
+  counted.expected_snapshots = 3;
+  counted.blocks = 3;
+  PairCorrelationOptions homogeneous = counted;
+  homogeneous.far_pairs = FarPairs::Homogeneous;
+  PairCorrelationAccumulator uninterrupted(counted), before(counted), resumed(homogeneous);
+  for (const RandomScene* s : {&first, &second, &first})
+    uninterrupted.add_snapshot(s->x, s->y, s->box, s->vortices.view());
+  before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
+  io::CheckpointData data;
+  SavingArchive saving(data);
+  before.visit(saving, "analysis/gr/");
+  EXPECT_EQ(data.integers.at("analysis/gr/layout").size(), 6u);
+  LoadingArchive loading(data, "checkpoint.h5");
+  resumed.visit(loading, "analysis/gr/");
+  resumed.add_snapshot(second.x, second.y, second.box, second.vortices.view());
+  resumed.add_snapshot(first.x, first.y, first.box, first.vortices.view());
+  const PairCorrelationResult a = uninterrupted.result(), b = resumed.result();
+  EXPECT_EQ(b.reference_snapshots, 2);
+  EXPECT_EQ(a.all_pairs_per_window, b.all_pairs_per_window);
+  EXPECT_EQ(a.vortex_size, b.vortex_size);
 }
 
 }  // namespace

@@ -278,10 +278,15 @@ PYBIND11_MODULE(_core, m) {
   py::class_<PairCorrelationBinding>(m, "PairCorrelation")
       .def(py::init([](double r_max, double bin_width, bool self_pairs, const std::string& weight,
                        const std::string& distance, std::int64_t expected_snapshots,
-                       std::int64_t blocks, double exact_within, std::int64_t reference_every) {
+                       std::int64_t blocks, double exact_within, std::int64_t reference_every,
+                       const std::string& far_pairs, std::int64_t near_every) {
              if (!(exact_within >= 0))
                throw std::invalid_argument("exact_pairs_within: must be >= 0");
              if (reference_every < 1) throw std::invalid_argument("reference_every: must be >= 1");
+             if (near_every < 1) throw std::invalid_argument("near_pair_interval: must be >= 1");
+             if (far_pairs != "homogeneous" && far_pairs != "counted")
+               throw std::invalid_argument("far_pairs: '" + far_pairs +
+                                           "' is not one of homogeneous, counted");
              PairCorrelationOptions o;
              o.r_max = r_max;
              o.bin_width = bin_width;
@@ -292,11 +297,14 @@ PYBIND11_MODULE(_core, m) {
              o.blocks = blocks;
              o.exact_within = exact_within;
              o.reference_every = reference_every;
+             o.far_pairs = far_pairs == "counted" ? FarPairs::Counted : FarPairs::Homogeneous;
+             o.near_every = near_every;
              return PairCorrelationBinding(o);
            }),
            py::arg("r_max"), py::arg("bin_width"), py::arg("self_pairs"), py::arg("pair_weight"),
            py::arg("pair_distance"), py::arg("expected_snapshots"), py::arg("blocks"),
-           py::arg("exact_within"), py::arg("reference_every"))
+           py::arg("exact_within"), py::arg("reference_every"), py::arg("far_pairs"),
+           py::arg("near_every"))
       .def("add_snapshot", &PairCorrelationBinding::add_snapshot, py::arg("positions"),
            py::arg("length"), py::arg("height"), py::arg("offset"), py::arg("vortex_offsets"),
            py::arg("vortex_grains"))

@@ -164,7 +164,9 @@ def pair_correlation(snapshots: Iterable, *, diameter: float = 1.0, r_max: float
                      bin_width: float = 0.1, self_pairs: bool = True,
                      pair_weight: str = "probability", pair_distance: str = "centres",
                      expected_snapshots: int | None = None, blocks: int = 10,
-                     exact_pairs_within: float = 6.0, reference_pairs: float = 5e7) -> PairCorrelation:
+                     exact_pairs_within: float = 6.0, near_pair_interval: int = 1,
+                     far_pairs: str = "homogeneous",
+                     reference_pairs: float = 5e7) -> PairCorrelation:
     """g(r) and l over snapshots, each ``(positions, box, offset, vortices)`` with ``vortices`` a
     VortexSnapshot (or a list of grain-index arrays, one per vortex).
 
@@ -173,10 +175,13 @@ def pair_correlation(snapshots: Iterable, *, diameter: float = 1.0, r_max: float
     bin_width (in diameters), self_pairs, pair_weight ("probability" | "count"), pair_distance
     ("centres" | "contact"): as the engine's ``analysis.*`` keys, with their defaults.
     expected_snapshots: sets the snapshot blocks of the standard error (default: the number given).
-    exact_pairs_within (in diameters), reference_pairs: as ``analysis.exact_pairs_within`` and
-    ``analysis.reference_pairs``: pairs closer than the first are counted in every snapshot, the rest
-    in reference snapshots spread so that about ``reference_pairs`` pair distances are computed.
+    exact_pairs_within (in diameters), near_pair_interval, far_pairs ("homogeneous" | "counted"),
+    reference_pairs: as the ``analysis.*`` keys of those names: pairs closer than the first are
+    counted in every ``near_pair_interval``-th snapshot; beyond, all(r) is the homogeneous count of
+    each snapshot's cell, or, with ``far_pairs="counted"``, counted in reference snapshots spread so
+    that about ``reference_pairs`` pair distances are computed.
     """
+    _choice("far_pairs", far_pairs, ("homogeneous", "counted"))
     _choice("pair_weight", pair_weight, PAIR_WEIGHTS)
     _choice("pair_distance", pair_distance, PAIR_DISTANCES)
     if not diameter > 0:
@@ -192,7 +197,8 @@ def pair_correlation(snapshots: Iterable, *, diameter: float = 1.0, r_max: float
     accumulator = core().PairCorrelation(
         float(r_max) / diameter, float(bin_width), bool(self_pairs), pair_weight, pair_distance,
         expected, int(blocks), float(exact_pairs_within),
-        int(core().reference_interval(grains, expected, float(reference_pairs))))
+        int(core().reference_interval(grains, expected, float(reference_pairs))), far_pairs,
+        int(near_pair_interval))
     for positions, box, offset, found in snapshots:
         length, height = _box(box)
         sets = found.sets if isinstance(found, VortexSnapshot) else [np.asarray(s) for s in found]

@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <numeric>
 #include <stdexcept>
 
@@ -14,6 +15,16 @@
 #endif
 
 namespace shearcell {
+namespace pair_correlation_detail {
+struct Binning {
+  double cutoff_squared;  ///< pairs count when r2 < this
+  double bin_width;
+  double inverse_width;
+  std::int32_t last_bin;
+  std::int32_t outside;  ///< histogram slot of the pairs not counted
+};
+}  // namespace pair_correlation_detail
+
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -48,13 +59,7 @@ inline std::int32_t bin_of_squared_distance(double r2, double bin_width, double 
   return bin;
 }
 
-struct Binning {
-  double cutoff_squared;  ///< pairs count when r2 < this
-  double bin_width;
-  double inverse_width;
-  std::int32_t last_bin;
-  std::int32_t outside;  ///< histogram slot of the pairs not counted
-};
+using pair_correlation_detail::Binning;
 
 // Pairs of grain (xi, yi) with the `count` <= kTile grains at xj, yj: histogram slot b (the bin),
 // or `outside`. Slots of kCopies interleaved copies, `stride` apart.
@@ -108,9 +113,10 @@ std::int64_t reference_interval(std::int64_t grains, std::int64_t snapshots, dou
 PairCorrelationAccumulator::PairCorrelationAccumulator(const PairCorrelationOptions& options)
     : options_(options) {
   if (!(options.bin_width > 0.0) || !(options.r_max > 0.0) || options.blocks < 1 ||
-      options.expected_snapshots < 1 || options.reference_every < 1) {
+      options.expected_snapshots < 1 || options.reference_every < 1 || options.near_every < 1) {
     throw std::invalid_argument(
-        "g(r): r_max, bin_width, blocks, expected_snapshots and reference_every must be > 0");
+        "g(r): r_max, bin_width, blocks, expected_snapshots, reference_every and near_every must "
+        "be > 0");
   }
   // A hair of tolerance so that r_max = 60 with w = 0.1 gives 600 bins despite 60 / 0.1 rounding.
   const double bins = std::floor(options.r_max / options.bin_width + 1e-9);
@@ -128,6 +134,8 @@ PairCorrelationAccumulator::PairCorrelationAccumulator(const PairCorrelationOpti
   block_self_all_.assign(blocks, 0);
   block_self_same_.assign(blocks, 0);
   block_reference_snapshots_.assign(blocks, 0);
+  block_near_snapshots_.assign(blocks, 0);
+  block_homogeneous_.assign(blocks * bins_, 0.0);
 }
 
 void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::span<const double> y,
@@ -185,63 +193,20 @@ void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::sp
   std::int64_t* block_all = block_all_.data() + block * bins_;
   std::int64_t* block_same = block_same_.data() + block * bins_;
 
-  // All pairs: the full triangle in the reference snapshots (every reference_every-th, and every
-  // snapshot whose cell is too small for the cell list); the pairs closer than the exact range
-  // alone, from a cell list, in the others.
-  const bool cells = near_bins_ > 0 && near_pairs_.build(x, y, box, near_bins_ * binning.bin_width);
-  if (cells && snapshots_ % options_.reference_every != 0) {
-    Binning near = binning;
-    const double near_edge = near_bins_ * options_.bin_width;
-    near.cutoff_squared = std::min(binning.cutoff_squared, near_edge * near_edge);
-    near.last_bin = near_bins_ - 1;
-    near.outside = near_bins_;
-    const std::size_t stride = (static_cast<std::size_t>(near_bins_ + 1) + 7) / 8 * 8;
-    thread_histograms_.assign(kCopies * stride, 0);
-    std::int64_t* histogram = thread_histograms_.data();
-    alignas(64) std::int32_t index[kTile];
-    near_pairs_.count(
-        x, y, box,
-        [&](double xi, double yi, const double* xj, const double* yj, std::size_t count) {
-          count_tile(box, xi, yi, xj, yj, count, near, histogram, stride, index);
-        });
-    for (std::size_t copy = 0; copy < kCopies; ++copy) {
-      for (std::int32_t b = 0; b < near_bins_; ++b) block_all[b] += histogram[copy * stride + b];
+  if (options_.far_pairs == FarPairs::Homogeneous) {
+    add_homogeneous_far_bins(n, box, binning, block);
+    if (near_bins_ > 0 && snapshots_ % options_.near_every == 0) {
+      count_near_bins(x, y, box, binning, block_all);
+      ++block_near_snapshots_[block];
     }
+  } else if (near_bins_ > 0 && snapshots_ % options_.reference_every != 0 &&
+             near_pairs_.build(x, y, box, near_bins_ * binning.bin_width)) {
+    count_near_bins_from_cells(x, y, box, binning, block_all);
+    ++block_near_snapshots_[block];
   } else {
-    int threads = 1;
-#ifdef _OPENMP
-    threads = std::max(1, omp_get_max_threads());
-#endif
-    // Padded to a cache line, so that threads never write into one another's line.
-    const std::size_t stride = (static_cast<std::size_t>(bins_ + 1) + 7) / 8 * 8;
-    // Zeroed here, not by each thread: a team may run with fewer threads (the `if` below) and the
-    // merge reads every slot.
-    thread_histograms_.assign(static_cast<std::size_t>(threads) * kCopies * stride, 0);
-    const double* xs = x.data();
-    const double* ys = y.data();
-    // A few hundred grains are done faster than a thread team wakes up.
-#pragma omp parallel num_threads(threads) if (n >= 512)
-    {
-      int thread = 0;
-#ifdef _OPENMP
-      thread = omp_get_thread_num();
-#endif
-      std::int64_t* histogram = thread_histograms_.data() + thread * kCopies * stride;
-      alignas(64) std::int32_t index[kTile];
-      // Row i holds n - 1 - i pairs: dynamic scheduling evens out the triangle.
-#pragma omp for schedule(dynamic, 16)
-      for (std::size_t i = 0; i < n; ++i) {
-        count_row(box, xs, ys, i, n, binning, histogram, stride, index);
-      }
-    }
-    for (int thread = 0; thread < threads; ++thread) {
-      for (std::size_t copy = 0; copy < kCopies; ++copy) {
-        const std::int64_t* histogram =
-            thread_histograms_.data() + (thread * kCopies + copy) * stride;
-        for (std::int32_t b = 0; b < bins_; ++b) block_all[b] += histogram[b];
-      }
-    }
+    count_all_bins(x, y, box, binning, block_all, bins_);
     ++block_reference_snapshots_[block];
+    ++block_near_snapshots_[block];
   }
 
   // Same-vortex pairs, over the pairs within each vortex only. A pair held by several vortices
@@ -289,6 +254,103 @@ void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::sp
   ++snapshots_;
 }
 
+void PairCorrelationAccumulator::add_homogeneous_far_bins(std::size_t n, const LeesEdwardsBox& box,
+                                                          const Binning& binning,
+                                                          std::size_t block) {
+  // N (N - 1) / 2 pairs spread evenly over the L x H rectangle of minimum-image separations; the
+  // bin holding the cutoff gets the part of its annulus below it.
+  const double pairs = 0.5 * static_cast<double>(n) * (static_cast<double>(n) - 1.0);
+  const double density = pairs / (box.length * box.height);
+  double* far = block_homogeneous_.data() + block * bins_;
+  for (std::int32_t b = near_bins_; b < bins_; ++b) {
+    const double lower = b * binning.bin_width;
+    if (!(lower * lower < binning.cutoff_squared)) break;
+    const double upper = (b + 1) * binning.bin_width;
+    const double upper_squared = std::min(upper * upper, binning.cutoff_squared);
+    far[b] += density * std::numbers::pi * (upper_squared - lower * lower);
+  }
+}
+
+void PairCorrelationAccumulator::count_near_bins(std::span<const double> x,
+                                                 std::span<const double> y,
+                                                 const LeesEdwardsBox& box, const Binning& binning,
+                                                 std::int64_t* block_all) {
+  if (near_pairs_.build(x, y, box, near_bins_ * binning.bin_width)) {
+    count_near_bins_from_cells(x, y, box, binning, block_all);
+    return;
+  }
+  // A cell too small for the cell list: the whole triangle, of which the near bins are kept.
+  Binning near = binning;
+  const double near_edge = near_bins_ * options_.bin_width;
+  near.cutoff_squared = std::min(binning.cutoff_squared, near_edge * near_edge);
+  near.last_bin = near_bins_ - 1;
+  near.outside = near_bins_;
+  count_all_bins(x, y, box, near, block_all, near_bins_);
+}
+
+void PairCorrelationAccumulator::count_near_bins_from_cells(std::span<const double> x,
+                                                            std::span<const double> y,
+                                                            const LeesEdwardsBox& box,
+                                                            const Binning& binning,
+                                                            std::int64_t* block_all) {
+  Binning near = binning;
+  const double near_edge = near_bins_ * options_.bin_width;
+  near.cutoff_squared = std::min(binning.cutoff_squared, near_edge * near_edge);
+  near.last_bin = near_bins_ - 1;
+  near.outside = near_bins_;
+  const std::size_t stride = (static_cast<std::size_t>(near_bins_ + 1) + 7) / 8 * 8;
+  thread_histograms_.assign(kCopies * stride, 0);
+  std::int64_t* histogram = thread_histograms_.data();
+  alignas(64) std::int32_t index[kTile];
+  near_pairs_.count(
+      x, y, box, [&](double xi, double yi, const double* xj, const double* yj, std::size_t count) {
+        count_tile(box, xi, yi, xj, yj, count, near, histogram, stride, index);
+      });
+  for (std::size_t copy = 0; copy < kCopies; ++copy) {
+    for (std::int32_t b = 0; b < near_bins_; ++b) block_all[b] += histogram[copy * stride + b];
+  }
+}
+
+void PairCorrelationAccumulator::count_all_bins(std::span<const double> x,
+                                                std::span<const double> y,
+                                                const LeesEdwardsBox& box, const Binning& binning,
+                                                std::int64_t* block_all, std::int32_t bins) {
+  const std::size_t n = x.size();
+  int threads = 1;
+#ifdef _OPENMP
+  threads = std::max(1, omp_get_max_threads());
+#endif
+  // Padded to a cache line, so that threads never write into one another's line.
+  const std::size_t stride = (static_cast<std::size_t>(bins + 1) + 7) / 8 * 8;
+  // Zeroed here, not by each thread: a team may run with fewer threads (the `if` below) and the
+  // merge reads every slot.
+  thread_histograms_.assign(static_cast<std::size_t>(threads) * kCopies * stride, 0);
+  const double* xs = x.data();
+  const double* ys = y.data();
+  // A few hundred grains are done faster than a thread team wakes up.
+#pragma omp parallel num_threads(threads) if (n >= 512)
+  {
+    int thread = 0;
+#ifdef _OPENMP
+    thread = omp_get_thread_num();
+#endif
+    std::int64_t* histogram = thread_histograms_.data() + thread * kCopies * stride;
+    alignas(64) std::int32_t index[kTile];
+    // Row i holds n - 1 - i pairs: dynamic scheduling evens out the triangle.
+#pragma omp for schedule(dynamic, 16)
+    for (std::size_t i = 0; i < n; ++i) {
+      count_row(box, xs, ys, i, n, binning, histogram, stride, index);
+    }
+  }
+  for (int thread = 0; thread < threads; ++thread) {
+    for (std::size_t copy = 0; copy < kCopies; ++copy) {
+      const std::int64_t* histogram =
+          thread_histograms_.data() + (thread * kCopies + copy) * stride;
+      for (std::int32_t b = 0; b < bins; ++b) block_all[b] += histogram[b];
+    }
+  }
+}
+
 void PairCorrelationAccumulator::summarise(std::size_t first, std::size_t last,
                                            std::vector<double>& all,
                                            std::vector<std::int64_t>& same, std::int64_t& self_all,
@@ -303,18 +365,35 @@ void PairCorrelationAccumulator::summarise(std::size_t first, std::size_t last,
     self_same += block_self_same_[block];
     snapshots += block_snapshots_[block];
   }
-  // Near bins: the range's own counts. Beyond: the window's pairs per reference snapshot, times
-  // the snapshots of the range (exact integers when every snapshot is a reference: a S / S).
-  std::int64_t references = 0;
+  // Near bins: the range's own counts when every snapshot counted them, else the window's counts
+  // per counting snapshot times the range's snapshots. Beyond: the range's homogeneous counts, or
+  // the window's pairs per reference snapshot times the range's snapshots (exact integers when
+  // every snapshot is a reference: a S / S).
+  std::int64_t references = 0, near_snapshots = 0;
   std::vector<std::int64_t> counted(bins_, 0);
   for (std::size_t block = 0; block < block_snapshots_.size(); ++block) {
     for (std::int32_t b = 0; b < bins_; ++b) counted[b] += block_all_[block * bins_ + b];
     references += block_reference_snapshots_[block];
+    near_snapshots += block_near_snapshots_[block];
   }
   all.assign(bins_, 0.0);
-  for (std::int32_t b = 0; b < near_bins_; ++b) {
-    for (std::size_t block = first; block < last; ++block)
-      all[b] += static_cast<double>(block_all_[block * bins_ + b]);
+  if (options_.near_every == 1) {
+    for (std::int32_t b = 0; b < near_bins_; ++b) {
+      for (std::size_t block = first; block < last; ++block)
+        all[b] += static_cast<double>(block_all_[block * bins_ + b]);
+    }
+  } else if (near_snapshots > 0) {
+    for (std::int32_t b = 0; b < near_bins_; ++b) {
+      all[b] = static_cast<double>(counted[b]) * static_cast<double>(snapshots) /
+               static_cast<double>(near_snapshots);
+    }
+  }
+  if (options_.far_pairs == FarPairs::Homogeneous) {
+    for (std::int32_t b = near_bins_; b < bins_; ++b) {
+      for (std::size_t block = first; block < last; ++block)
+        all[b] += block_homogeneous_[block * bins_ + b];
+    }
+    return;
   }
   if (references == 0) return;
   for (std::int32_t b = near_bins_; b < bins_; ++b) {
@@ -398,22 +477,28 @@ double PairCorrelationAccumulator::vortex_size(std::span<const double> bin_centr
 }
 
 std::vector<std::int64_t> PairCorrelationAccumulator::checkpoint_layout() const {
-  return {bins_,
-          options_.blocks,
-          options_.expected_snapshots,
-          options_.self_pairs ? 1 : 0,
-          options_.reference_every,
-          near_bins_};
+  std::vector<std::int64_t> layout = {bins_,
+                                      options_.blocks,
+                                      options_.expected_snapshots,
+                                      options_.self_pairs ? 1 : 0,
+                                      options_.reference_every,
+                                      near_bins_};
+  // Counted far bins with the near bins in every snapshot need nothing more: their checkpoints
+  // keep the six-entry layout and its arrays.
+  if (options_.far_pairs == FarPairs::Counted && options_.near_every == 1) return layout;
+  layout.push_back(options_.far_pairs == FarPairs::Homogeneous ? 1 : 0);
+  layout.push_back(options_.near_every);
+  return layout;
 }
 
 void PairCorrelationAccumulator::check_checkpoint_layout(
     const std::vector<std::int64_t>& layout, const std::vector<double>& bin_width) const {
   std::vector<std::int64_t> expected = checkpoint_layout();
-  if (layout.size() == kEverySnapshotLayoutSize) expected.resize(kEverySnapshotLayoutSize);
+  if (layout.size() < kLayoutSize) expected.resize(std::min(layout.size(), expected.size()));
   if (layout != expected || bin_width.size() != 1 || bin_width[0] != options_.bin_width) {
     throw std::invalid_argument(
-        "g(r) checkpoint: bins, blocks, snapshots, self_pairs or the reference interval differ "
-        "from this run's");
+        "g(r) checkpoint: bins, blocks, snapshots, self_pairs, the reference interval, far pairs "
+        "or the near interval differ from this run's");
   }
 }
 
@@ -424,7 +509,8 @@ void PairCorrelationAccumulator::restore_checkpoint_counters(
   if (snapshots.size() != 1 || block_snapshots_.size() != blocks ||
       block_all_.size() != block_bins || block_same_.size() != block_bins ||
       block_self_all_.size() != blocks || block_self_same_.size() != blocks ||
-      block_reference_snapshots_.size() != blocks) {
+      block_reference_snapshots_.size() != blocks || block_near_snapshots_.size() != blocks ||
+      block_homogeneous_.size() != block_bins) {
     throw std::invalid_argument("g(r) checkpoint: array sizes inconsistent with the layout");
   }
   snapshots_ = snapshots[0];

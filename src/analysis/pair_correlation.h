@@ -13,20 +13,25 @@
 // - Self pairs (option, default on): a separate r = 0 bin counts each grain with itself, all = 1
 //   per grain, same = 1 if the grain is in a vortex; it enters l with r = 0, i.e. weight (0 + d).
 // - Same-vortex pairs are counted in every snapshot, over the pairs within each vortex (O(sum of
-//   vortex sizes squared)). All pairs closer than `exact_within` (rounded down to a bin edge) are
-//   counted in every snapshot too, from a cell list (O(N)), so that the bins near contact, where
-//   the packing's structure and its snapshot-to-snapshot fluctuations are, keep their exact
-//   counts. The bins beyond, the reference histogram, are counted in every `reference_every`-th
-//   snapshot (the first, then every k-th; every snapshot when the cell is too small for the cell
-//   list): a smooth, stationary quantity whose counts per bin are large, so that a few snapshots
-//   give it to well below the spread of the same-vortex counts. There all(r) = counted(r) S_range
-//   / R for a range of S_range snapshots (the window, a block) with R references in the window.
+//   vortex sizes squared)). The all-pairs counts near contact, closer than `exact_within` (rounded
+//   down to a bin edge), where the packing's structure is, come from a cell list (O(N)) in every
+//   `near_every`-th snapshot (the first, then every k-th); with k = 1 a range's near bins are its
+//   own counts, otherwise the window's near counts times S_range / R_near.
+// - The bins beyond (FarPairs::Homogeneous, the default) hold the homogeneous count of each
+//   snapshot's own cell: N (N - 1) / 2 pairs spread evenly over the minimum-image rectangle
+//   L x H, so a bin [r1, r2) below the cutoff holds N (N - 1) / 2 pi (r2^2 - r1^2) / (L H)
+//   (every annulus below half the smaller side lies inside the rectangle). In a dense packing the
+//   measured all-pairs count beyond 6 d is within about 1 % of it (docs/performance.md). With
+//   FarPairs::Counted they are counted instead, the whole triangle in every `reference_every`-th
+//   snapshot (every snapshot when the cell is too small for the cell list), and all(r) =
+//   counted(r) S_range / R for a range of S_range snapshots with R references in the window.
 // - g = same / all per bin, 0 for a bin with no pairs. l is NaN when sum g = 0 (no vortex seen).
 // - Standard error of l: snapshot k falls in block min(B - 1, k B / expected_snapshots) of B
 //   (10) contiguous blocks; l_b from each non-empty block's own g; SE = std(l_b, ddof = 1) /
 //   sqrt(#blocks used); NaN with fewer than two usable blocks.
-// - Cost: O(N^2 / 2) pairs per reference snapshot, OpenMP over rows i with per-thread histograms;
-//   counts are integers, so results are identical for every thread count and schedule.
+// - Cost: O(N) per snapshot with homogeneous far bins; O(N^2 / 2) pairs per reference snapshot
+//   with counted ones (OpenMP over rows i, per-thread histograms). Counts are integers and the
+//   homogeneous sums are added in snapshot order, so results are identical for every thread count.
 #include <cstdint>
 #include <span>
 #include <string>
@@ -38,12 +43,19 @@
 
 namespace shearcell {
 
+namespace pair_correlation_detail {
+struct Binning;
+}
+
 /// How l weighs the bins: by g (the probability that two grains at r share a vortex, the default)
 /// or by the same-vortex pair count itself (the mean distance of same-vortex pairs).
 enum class PairWeight { Probability, Count };
 /// What r is in l = sum (r + d) w / sum w: the centre distance (the default), or the gap from
 /// contact, centre distance - d, so that r + d is the centre distance.
 enum class PairDistance { Centres, Contact };
+/// Where the all-pairs counts beyond `exact_within` come from: the homogeneous count of each
+/// snapshot's cell (the default), or pairs counted in reference snapshots.
+enum class FarPairs { Homogeneous, Counted };
 
 struct PairCorrelationOptions {
   double r_max = 0.0;      ///< largest distance binned, in d (half the smaller side)
@@ -53,8 +65,11 @@ struct PairCorrelationOptions {
   PairDistance distance = PairDistance::Centres;
   std::int64_t expected_snapshots = 100;  ///< sets the snapshot blocks of the standard error
   std::int64_t blocks = 10;
-  std::int64_t reference_every = 1;  ///< all pairs counted in snapshots 0, k, 2k, ...
-  double exact_within = 0.0;         ///< in d: all pairs closer than this counted in every snapshot
+  FarPairs far_pairs =
+      FarPairs::Counted;             ///< the engine's default is Homogeneous (analysis.far_pairs)
+  std::int64_t reference_every = 1;  ///< counted far bins: all pairs in snapshots 0, k, 2k, ...
+  double exact_within = 0.0;         ///< in d: the near bins, counted from a cell list
+  std::int64_t near_every = 1;       ///< near bins counted in snapshots 0, k, 2k, ...
 };
 
 /// The reference interval k that keeps the all-pairs counting within `pair_budget` pair distances
@@ -62,11 +77,11 @@ struct PairCorrelationOptions {
 std::int64_t reference_interval(std::int64_t grains, std::int64_t snapshots, double pair_budget);
 
 struct PairCorrelationResult {
-  std::vector<double> bin_centre;       ///< r, in d
-  std::vector<double> g;                ///< same / all (0 where all = 0)
-  std::vector<std::int64_t> all_pairs;  ///< pairs counted per bin, over the reference snapshots
+  std::vector<double> bin_centre;            ///< r, in d
+  std::vector<double> g;                     ///< same / all (0 where all = 0)
+  std::vector<std::int64_t> all_pairs;       ///< pairs counted per bin (0 where homogeneous)
   std::vector<double> all_pairs_per_window;  ///< all_pairs S / R: over all S snapshots
-  std::int64_t reference_snapshots = 0;      ///< R
+  std::int64_t reference_snapshots = 0;      ///< R (0 with homogeneous far bins)
   std::vector<std::int64_t> same_pairs;      ///< of which in a common vortex
   std::int64_t self_all = 0;                 ///< self bin (0 when self pairs are off)
   std::int64_t self_same = 0;
@@ -114,6 +129,7 @@ class PairCorrelationAccumulator {
     // A checkpoint whose layout has four entries was written when every snapshot counted all
     // pairs: the run continues so (reference interval 1), which is exactly how it began.
     if constexpr (Archive::kLoading) {
+      if (layout.size() < kLayoutSize) count_far_pairs_and_near_pairs_every_snapshot();
       if (layout.size() == kEverySnapshotLayoutSize) count_all_pairs_in_every_snapshot();
       check_checkpoint_layout(layout, width);
     }
@@ -132,18 +148,49 @@ class PairCorrelationAccumulator {
     } else {
       archive.integers(prefix + "reference_snapshots", block_reference_snapshots_);
     }
+    // Shorter layouts belong to runs whose far bins are counted and whose near bins are counted
+    // in every snapshot: they have no homogeneous sums, and continue so.
+    if (layout.size() == kLayoutSize) {
+      archive.integers(prefix + "near_snapshots", block_near_snapshots_);
+      archive.reals(prefix + "homogeneous_pairs", block_homogeneous_);
+    } else {
+      block_near_snapshots_ = block_snapshots_;
+    }
     if constexpr (Archive::kLoading) restore_checkpoint_counters(snapshots);
   }
 
  private:
-  /// The same-vortex and self counts of blocks [first, last), and the reference scaled to them.
+  using Binning = pair_correlation_detail::Binning;
+  /// Adds this snapshot's homogeneous count to the far bins of `block`.
+  void add_homogeneous_far_bins(std::size_t n, const LeesEdwardsBox& box, const Binning& binning,
+                                std::size_t block);
+  /// Adds the near bins' pairs: from the cell list, or from the whole triangle when the cell is
+  /// too small for it.
+  void count_near_bins(std::span<const double> x, std::span<const double> y,
+                       const LeesEdwardsBox& box, const Binning& binning, std::int64_t* block_all);
+  /// The near bins from the cell list built for this snapshot.
+  void count_near_bins_from_cells(std::span<const double> x, std::span<const double> y,
+                                  const LeesEdwardsBox& box, const Binning& binning,
+                                  std::int64_t* block_all);
+  /// The whole triangle into bins [0, bins) (OpenMP over rows).
+  void count_all_bins(std::span<const double> x, std::span<const double> y,
+                      const LeesEdwardsBox& box, const Binning& binning, std::int64_t* block_all,
+                      std::int32_t bins);
+  /// The same-vortex and self counts of blocks [first, last), and all(r) for them.
   void summarise(std::size_t first, std::size_t last, std::vector<double>& all,
                  std::vector<std::int64_t>& same, std::int64_t& self_all,
                  std::int64_t& self_same) const;
-  /// Bins, blocks, expected snapshots, self pairs, reference interval, near bins; checkpoints
-  /// with only the first four count all pairs in every snapshot.
+  /// Bins, blocks, expected snapshots, self pairs, reference interval, near bins, then far pairs
+  /// (0 counted, 1 homogeneous) and near interval unless the far bins are counted and the near
+  /// bins counted in every snapshot (six entries); four entries: all pairs in every snapshot.
   std::vector<std::int64_t> checkpoint_layout() const;
   static constexpr std::size_t kEverySnapshotLayoutSize = 4;
+  static constexpr std::size_t kCountedFarLayoutSize = 6;
+  static constexpr std::size_t kLayoutSize = 8;
+  void count_far_pairs_and_near_pairs_every_snapshot() {
+    options_.far_pairs = FarPairs::Counted;
+    options_.near_every = 1;
+  }
   void count_all_pairs_in_every_snapshot() {
     options_.reference_every = 1;
     near_bins_ = bins_;  // every bin the range's own count, as then
@@ -157,7 +204,7 @@ class PairCorrelationAccumulator {
 
   PairCorrelationOptions options_;
   std::int32_t bins_;
-  std::int32_t near_bins_;  ///< bins counted in every snapshot
+  std::int32_t near_bins_;  ///< bins counted from the cell list
 
   // State (checkpointed): per block, per bin.
   std::int64_t snapshots_ = 0;
@@ -167,6 +214,8 @@ class PairCorrelationAccumulator {
   std::vector<std::int64_t> block_self_all_;
   std::vector<std::int64_t> block_self_same_;
   std::vector<std::int64_t> block_reference_snapshots_;
+  std::vector<std::int64_t> block_near_snapshots_;  ///< snapshots whose near bins were counted
+  std::vector<double> block_homogeneous_;           ///< [block * bins + bin], far bins only
 
   // Scratch reused every snapshot.
   std::vector<std::int32_t> grain_vortex_offsets_;  ///< per grain: its vortices (CSR)

@@ -139,11 +139,18 @@ std::vector<KeySpec> make_keys() {
       real(SHEARCELL_KEY(analysis, bin_width), between(0.01, 10), "dr/d",
            "g(r) bin width, in mean diameters"),
       real(SHEARCELL_KEY(analysis, exact_pairs_within), between(0, 1e6), "r/d",
-           "g(r) counts all the pairs closer than this in every snapshot (a cell list); beyond, "
-           "its all-pairs counts come from the reference snapshots"),
+           "g(r) counts all the pairs closer than this (a cell list); beyond, its all-pairs "
+           "counts are as analysis.far_pairs says"),
+      integer(SHEARCELL_KEY(analysis, near_pair_interval), between(1, 1e5), "snapshots",
+              "g(r) counts the pairs closer than analysis.exact_pairs_within in every this many "
+              "snapshots (the first, then every k-th)"),
+      choice(SHEARCELL_KEY(analysis, far_pairs), {"homogeneous", "counted"},
+             "g(r)'s all-pairs counts beyond analysis.exact_pairs_within: the homogeneous count "
+             "of each snapshot's cell, or pairs counted in reference snapshots"),
       real(SHEARCELL_KEY(analysis, reference_pairs), between(1, 1e15), "pairs",
-           "pair distances g(r)'s all-pairs reference histogram may count over the window: "
-           "it is counted in as many evenly spaced snapshots as this allows (one at least)"),
+           "with analysis.far_pairs = \"counted\": pair distances g(r)'s all-pairs reference "
+           "histogram may count over the window, in as many evenly spaced snapshots as this "
+           "allows (one at least)"),
       boolean(SHEARCELL_KEY(analysis, tracking),
               "track the vortices from frame to frame during the run (lifetime, rotation, drift, "
               "the grains' random-walk steps)"),

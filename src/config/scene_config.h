@@ -74,9 +74,13 @@ struct AnalysisConfig {
   std::string jamming_threshold = "all_edges";  ///< "all_edges" or "touching"
   std::string pair_weight = "probability";      ///< "probability" or "count"
   std::string pair_distance = "centres";        ///< "centres" or "contact"
-  /// g(r): all pairs closer than this (d) are counted in every snapshot.
+  /// g(r): all pairs closer than this (d) are counted (a cell list).
   double exact_pairs_within = 6.0;
-  /// g(r): the pair distances its all-pairs reference histogram may count over the window.
+  /// g(r): the near counts in every this many snapshots.
+  std::int64_t near_pair_interval = 1;
+  /// g(r): the all-pairs counts beyond exact_pairs_within: "homogeneous" or "counted".
+  std::string far_pairs = "homogeneous";
+  /// g(r), far_pairs = "counted": the pair distances its reference histogram may count.
   double reference_pairs = 5e7;
   bool tracking = false;         ///< vortex tracks (lifetime, rotation, random-walk steps)
   double track_interval = 0.05;  ///< strain between tracking frames

@@ -22,6 +22,8 @@ PairCorrelationOptions pair_options(const SceneConfig& c, const LeesEdwardsBox& 
       c.analysis.pair_distance == "contact" ? PairDistance::Contact : PairDistance::Centres;
   o.expected_snapshots = c.analysis.snapshots;
   o.exact_within = c.analysis.exact_pairs_within;
+  o.near_every = c.analysis.near_pair_interval;
+  o.far_pairs = c.analysis.far_pairs == "counted" ? FarPairs::Counted : FarPairs::Homogeneous;
   o.reference_every = reference_interval(grains, c.analysis.snapshots, c.analysis.reference_pairs);
   return o;
 }
@@ -276,8 +278,10 @@ void write_vortex_arrays(const VortexAnalysis& vortices, const PairCorrelationRe
   writer.write_analysis_array("pair_correlation/g", g.g, {g.g.size()}, a);
   writer.write_analysis_array(
       "pair_correlation/all_pairs", g.all_pairs_per_window, {g.all_pairs_per_window.size()},
-      {{"definition", std::string("all pairs per bin over the window's snapshots: the pairs "
-                                  "counted in the reference snapshots times snapshots / "
+      {{"definition", std::string("all pairs per bin over the window's snapshots: near bins "
+                                  "counted; beyond, the homogeneous count of each snapshot's "
+                                  "cell, or (reference_snapshots > 0) the pairs counted in "
+                                  "the reference snapshots times snapshots / "
                                   "reference_snapshots")},
        {"reference_snapshots", static_cast<double>(g.reference_snapshots)}});
   writer.write_analysis_array("pair_correlation/same_vortex_pairs", same, {same.size()});

@@ -1,0 +1,60 @@
+#!/usr/bin/python3
+"""l under g(r)'s all-pairs counting settings, on the saved frames of a sweep's runs.
+
+    bench/pair_counting_study.py SWEEP_DIR [--binary build/release/shearcell] [--out DIR]
+
+For every finished run in SWEEP_DIR/runs (frames saved), `shearcell analyze` computes l three
+ways: far bins counted in reference snapshots (analysis.far_pairs = "counted"), the homogeneous
+count (the default), and the homogeneous count with the near bins counted in every 4th snapshot
+(analysis.near_pair_interval = 4). Prints, per run, l +/- its error for the first and the shift
+of the others in units of that error, with the wall time of each `analyze`.
+"""
+import argparse
+import json
+import pathlib
+import subprocess
+import sys
+import time
+
+SETTINGS = {
+    "counted": ["--set", "analysis.far_pairs=counted"],
+    "homogeneous": [],
+    "homogeneous, near every 4th": ["--set", "analysis.near_pair_interval=4"],
+}
+
+
+def analyze(binary, run, extra, out):
+    start = time.monotonic()
+    subprocess.run([binary, "analyze", str(run), "--quiet", "--summary", str(out), *extra],
+                   check=True)
+    return json.loads(out.read_text()), time.monotonic() - start
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("sweep_dir", type=pathlib.Path)
+    ap.add_argument("--binary", default="build/release/shearcell")
+    ap.add_argument("--out", type=pathlib.Path, default=pathlib.Path("pair_counting_study"))
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    runs = sorted(p.parent for p in (args.sweep_dir / "runs").glob("*/summary.json"))
+    if not runs:
+        sys.exit(f"pair_counting_study: no finished runs in {args.sweep_dir / 'runs'}")
+    names = list(SETTINGS)
+    print("| run | l (" + names[0] + ") | " + " | ".join(f"{n}: shift / err" for n in names[1:]) +
+          " | analyze s: " + ", ".join(names) + " |")
+    print("|---|---|" + "---|" * (len(names) - 1) + "---|")
+    for run in runs:
+        results = {n: analyze(args.binary, run, SETTINGS[n], args.out / f"{run.name}-{i}.json")
+                   for i, n in enumerate(names)}
+        base, _ = results[names[0]]
+        l, err = base["vortex_size"], base["vortex_size_err"]
+        if l is None or not err:
+            continue
+        shifts = " | ".join(f"{(results[n][0]['vortex_size'] - l) / err:+.2f}" for n in names[1:])
+        times = ", ".join(f"{results[n][1]:.2f}" for n in names)
+        print(f"| {run.name} | {l:.4f} +/- {err:.4f} | {shifts} | {times} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
