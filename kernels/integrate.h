@@ -101,9 +101,12 @@ inline constexpr std::size_t kGrainBlock = 256;
 }  // namespace detail
 
 namespace detail {
+// One pass over a block of grains, kept whole so that every stream is read once and the loops
+// stay fused for the vectoriser (FullStep and Integrate in bench_kernels guard it).
 template <bool kFriction, bool kSample, bool kTrackY>
-GrainSums integrate_grain_blocks(const GrainPassControl& c, const GrainPassInput& in,
-                                 const GrainPassState& s, std::size_t begin, std::size_t end) {
+GrainSums integrate_grain_blocks(  // NOLINT(readability-function-size)
+    const GrainPassControl& c, const GrainPassInput& in, const GrainPassState& s, std::size_t begin,
+    std::size_t end) {
   double kxx = 0, kxy = 0, kyy = 0, ke = 0, fl2 = 0, max_u2 = 0;
   std::int64_t crossings = 0;
   const double dt = c.dt, half_dt = 0.5 * c.dt;

@@ -103,7 +103,8 @@ PairSums compute_segment_forces(const LeesEdwardsBox& box, const ContactParamete
     while (next < segment_end && row_start[segment_first(next + 1)] <= done) sum_next();
   }
   // Segments without pairs (or a range with none) still need their sums (zeros).
-  while (next < segment_end) sum_next();
+  // sum_next() advances `next`.
+  while (next < segment_end) sum_next();  // NOLINT(bugprone-infinite-loop)
   return detail::to_sums<kSample>(acc);
 }
 

@@ -272,6 +272,7 @@ predicates::CircleCoefficients TriangulationCore::circle_of(const Triangle& tri)
 bool TriangulationCore::circle_is_current(const Triangle& tri) {
   // Bitwise, so that the NaN circles of infinite triangles compare equal too.
   const predicates::CircleCoefficients fresh = circle_of(tri);
+  // NOLINTNEXTLINE(bugprone-suspicious-memory-comparison): bitwise on purpose (above)
   return std::memcmp(&fresh, &tri.circle, sizeof fresh) == 0;
 }
 
@@ -299,8 +300,11 @@ void TriangulationCore::grow_scratch() {
   pending_.resize(2 * pending_.size());
 }
 
+// Locate, cavity search and re-triangulation in one function: the hot path of every
+// triangulation (bench_delaunay_cgal guards it), its state shared across the three.
 template <class Geometry>
-void TriangulationCore::insert(const Geometry& geometry, std::int32_t p) {
+void TriangulationCore::insert(  // NOLINT(readability-function-size)
+    const Geometry& geometry, std::int32_t p) {
   std::int32_t duplicate = -1;
   const std::int32_t located = locate(geometry, p, duplicate);
   if (located < 0) {

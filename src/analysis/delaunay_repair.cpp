@@ -175,6 +175,8 @@ void FlipRepair::normalize(Triangle& tri) const {
       lowest = k;
     }
   }
+  // Image shifts are small signed integers, not characters.
+  // NOLINTNEXTLINE(bugprone-signed-char-misuse)
   const int di = tri.i[lowest], dj = tri.j[lowest];
   if ((di | dj) == 0) return;
   for (int k = 0; k < 3; ++k) {
@@ -248,8 +250,9 @@ bool FlipRepair::flip(std::int32_t t, int k) {
   if (!shift_in_range(di) || !shift_in_range(dj)) return false;
   const std::int32_t grain_a = tri.grain[k], grain_b = tri.grain[b], grain_c = tri.grain[c];
   const std::int32_t grain_d = other.grain[m];
-  const int ai = tri.i[k], aj = tri.j[k], bi = tri.i[b], bj = tri.j[b];
-  const int ci = tri.i[c], cj = tri.j[c];
+  const auto shift = [](std::int8_t v) { return static_cast<int>(v); };
+  const int ai = shift(tri.i[k]), aj = shift(tri.j[k]), bi = shift(tri.i[b]), bj = shift(tri.j[b]);
+  const int ci = shift(tri.i[c]), cj = shift(tri.j[c]);
   const auto s8 = [](int v) { return static_cast<std::int8_t>(v); };
   tri = Triangle{{grain_a, grain_b, grain_d},
                  {across_bd, 4 * u + 1, across_ab},

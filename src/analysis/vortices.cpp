@@ -137,6 +137,17 @@ std::size_t VortexDetector::cluster(const PeriodicTriangulation& triangulation,
   by_grain_grain_.reserve(3 * triangles);
   cluster_grains_.reserve(3 * triangles);
   vortex_grains_.reserve(3 * triangles);
+  const std::int32_t clusters = join_jammed_triangles(triangulation, grain_count);
+  const std::int32_t grains_in_clusters =
+      collect_cluster_grains(triangulation, grain_count, clusters);
+  order_clusters(grain_count, clusters);
+  assign_labels(triangles, grain_count, clusters, grains_in_clusters);
+  return static_cast<std::size_t>(clusters);
+}
+
+std::int32_t VortexDetector::join_jammed_triangles(const PeriodicTriangulation& triangulation,
+                                                   std::size_t grain_count) {
+  const std::size_t triangles = triangulation.size();
   const auto triangle_count = static_cast<std::int32_t>(triangles);
   const auto grain_limit = static_cast<std::int32_t>(grain_count);
 
@@ -173,10 +184,17 @@ std::size_t VortexDetector::cluster(const PeriodicTriangulation& triangulation,
     triangle_cluster_[t] = cluster_of_root_[root];
   }
 
+  return clusters;
+}
+
+std::int32_t VortexDetector::collect_cluster_grains(const PeriodicTriangulation& triangulation,
+                                                    std::size_t grain_count,
+                                                    std::int32_t clusters) {
+  const auto triangle_count = static_cast<std::int32_t>(triangulation.size());
   // Memberships (cluster, grain), three per jammed triangle, sorted by cluster then grain with two
   // counting sorts (linear time, no comparisons), then duplicates removed: a grain is a vertex of
   // several triangles of the same cluster.
-  const std::size_t memberships = 3 * jammed_count;
+  const std::size_t memberships = 3 * jammed_count_;
   bucket_start_.assign(grain_count + 1, 0);
   for (std::int32_t t = 0; t < triangle_count; ++t) {
     if (!jammed_[t]) continue;
@@ -216,6 +234,10 @@ std::size_t VortexDetector::cluster(const PeriodicTriangulation& triangulation,
   }
   cluster_offsets_[clusters] = write;
 
+  return write;
+}
+
+void VortexDetector::order_clusters(std::size_t grain_count, std::int32_t clusters) {
   // Label order: more grains first; equal sizes by sorted grain list (smallest grain first). Two
   // clusters never have the same list in a valid triangulation; the cluster id settles it anyway.
   // Two stable counting sorts (by smallest grain, then by size descending) do it in linear time;
@@ -271,11 +293,18 @@ std::size_t VortexDetector::cluster(const PeriodicTriangulation& triangulation,
     }
     begin = end;
   }
+}
 
+void VortexDetector::assign_labels(std::size_t triangles, std::size_t grain_count,
+                                   std::int32_t clusters, std::int32_t grains_in_clusters) {
+  const auto grains_of = [this](std::int32_t c) {
+    return std::span<const std::int32_t>(cluster_grains_.data() + cluster_offsets_[c],
+                                         cluster_grains_.data() + cluster_offsets_[c + 1]);
+  };
   label_of_cluster_.resize(clusters);
   vortex_offsets_.resize(static_cast<std::size_t>(clusters) + 1);
   vortex_sizes_.resize(clusters);
-  vortex_grains_.resize(write);
+  vortex_grains_.resize(grains_in_clusters);
   vortex_offsets_[0] = 0;
   for (std::int32_t label = 0; label < clusters; ++label) {
     const std::int32_t c = cluster_order_[label];
@@ -302,7 +331,6 @@ std::size_t VortexDetector::cluster(const PeriodicTriangulation& triangulation,
     }
   }
   grains_in_vortices_ = in_vortices;
-  return static_cast<std::size_t>(clusters);
 }
 
 void VortexStatistics::add(const VortexDetector& snapshot) {

@@ -88,6 +88,19 @@ class VortexDetector {
   }
 
  private:
+  // The steps of cluster(), in order, over the member buffers below.
+  /// Joins jammed triangles across common edges; dense cluster ids in order of first triangle.
+  std::int32_t join_jammed_triangles(const PeriodicTriangulation& triangulation,
+                                     std::size_t grain_count);
+  /// Each cluster's sorted, distinct grains (cluster_offsets_, cluster_grains_); their count.
+  std::int32_t collect_cluster_grains(const PeriodicTriangulation& triangulation,
+                                      std::size_t grain_count, std::int32_t clusters);
+  /// cluster_order_: the clusters in label order (size descending, then grain lists).
+  void order_clusters(std::size_t grain_count, std::int32_t clusters);
+  /// Vortices, triangle and grain labels from cluster_order_.
+  void assign_labels(std::size_t triangles, std::size_t grain_count, std::int32_t clusters,
+                     std::int32_t grains_in_clusters);
+
   // Edge statistics.
   std::vector<double> slot_velocity_;
   std::vector<std::uint8_t> jammed_;

@@ -57,84 +57,34 @@ void print_checkpoint_progress(const shearcell::io::CheckpointData& data) {
   }
 }
 
-int run_main(int argc, char** argv) {
-  CLI::App app{"shearcell: plane shear of polydisperse disks in a Lees-Edwards cell"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("shearcell ") + SHEARCELL_VERSION + " (" +
-                                        SHEARCELL_SIMD_LEVEL + ")");
-
+/// `shearcell run`: its options, and the run they describe.
+struct RunCommand {
   std::string config_path, out_dir;
   std::vector<std::string> overrides;
   int threads = 0;
   bool resume = false, quiet = false, strict = false;
   long long stop_after = -1;
-  CLI::App* run = app.add_subcommand("run", "run a scene");
-  run->add_option("config", config_path,
-                  "scene config (TOML); with --resume, default: the directory's config.toml");
-  run->add_option("--out", out_dir, "output directory (default: out/<config name>)");
-  run->add_option("--set", overrides, "override a config key: SECTION.KEY=VALUE (repeatable)")
-      ->allow_extra_args(false);
-  run->add_option("--threads", threads,
-                  "threads (overrides run.threads; 0: every core, at most one per 1,500 grains)")
-      ->check(CLI::Range(0, 1024));
-  run->add_flag("--resume", resume, "continue the run checkpointed in the output directory");
-  run->add_flag("--quiet", quiet, "no progress or result block on stderr (warnings still)");
-  run->add_flag("--strict", strict, "exit with status 3 when the finished run has warnings");
-  run->add_option("--stop-after-steps", stop_after,
-                  "checkpoint and stop after this many steps (testing resume)")
-      ->group("");
+  CLI::App* app = nullptr;
 
-  std::string analyze_dir;
-  std::vector<std::string> analyze_overrides;
-  CLI::App* analyze = app.add_subcommand("analyze", "analyse the frames saved in a run directory");
-  analyze->add_option("dir", analyze_dir, "run directory")->required();
-  analyze->add_option("--set", analyze_overrides, "override an analysis key: analysis.KEY=VALUE")
-      ->allow_extra_args(false);
-  analyze->add_flag("--quiet", quiet, "no progress on stderr");
-  std::string analyze_summary;
-  analyze->add_option(
-      "--summary", analyze_summary,
-      "write the results to this JSON file only (default: DIR/analysis.json and "
-      "/analysis/offline in run.h5; the run's own summary.json and /analysis stay)");
-
-  std::string check_path;
-  std::vector<std::string> check_overrides;
-  CLI::App* check = app.add_subcommand(
-      "check",
-      "validate a scene and print what a run of it costs (grains, steps) as one JSON line");
-  check->add_option("config", check_path, "scene config (TOML)")->required();
-  check
-      ->add_option("--set", check_overrides,
-                   "override a config key: SECTION.KEY=VALUE (repeatable)")
-      ->allow_extra_args(false);
-  std::string info_path;
-  CLI::App* info = app.add_subcommand("info", "what a run or checkpoint file holds");
-  info->add_option("file", info_path, "run.h5 or checkpoint.h5")->required();
-
-  shearcell::io::TrajectoryExportRequest export_request;
-  std::string export_dir, export_out;
-  CLI::App* export_command = app.add_subcommand(
-      "export", "the saved frames as extended XYZ (OVITO) or 3D H5MD (MDAnalysis)");
-  export_command->add_option("dir", export_dir, "run directory")->required();
-  export_command->add_option("--format", export_request.format, "xyz or h5md3d")->required();
-  export_command->add_option(
-      "--frames", export_request.frames,
-      "FIRST:LAST:STEP among the saved frames, LAST excluded (default: all)");
-  export_command->add_option("--out", export_out,
-                             "file to write (default: DIR/trajectory.xyz or DIR/trajectory.h5md)");
-
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "shearcell: %s (see shearcell --help)\n", e.what());
-    return 2;
+  void add_to(CLI::App& parent) {
+    app = parent.add_subcommand("run", "run a scene");
+    app->add_option("config", config_path,
+                    "scene config (TOML); with --resume, default: the directory's config.toml");
+    app->add_option("--out", out_dir, "output directory (default: out/<config name>)");
+    app->add_option("--set", overrides, "override a config key: SECTION.KEY=VALUE (repeatable)")
+        ->allow_extra_args(false);
+    app->add_option("--threads", threads,
+                    "threads (overrides run.threads; 0: every core, at most one per 1,500 grains)")
+        ->check(CLI::Range(0, 1024));
+    app->add_flag("--resume", resume, "continue the run checkpointed in the output directory");
+    app->add_flag("--quiet", quiet, "no progress or result block on stderr (warnings still)");
+    app->add_flag("--strict", strict, "exit with status 3 when the finished run has warnings");
+    app->add_option("--stop-after-steps", stop_after,
+                    "checkpoint and stop after this many steps (testing resume)")
+        ->group("");
   }
 
-  if (*run) {
+  int execute() {
     if (config_path.empty()) {
       // A resumed run reads its own directory's config unless given one.
       if (!resume)
@@ -163,15 +113,52 @@ int run_main(int argc, char** argv) {
     shearcell::install_stop_handlers();
     return shearcell::run_scene(config, options);
   }
-  if (*analyze) {
-    for (const auto& o : analyze_overrides)
+};
+
+/// `shearcell analyze`.
+struct AnalyzeCommand {
+  std::string dir, summary;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+  CLI::App* app = nullptr;
+
+  void add_to(CLI::App& parent) {
+    app = parent.add_subcommand("analyze", "analyse the frames saved in a run directory");
+    app->add_option("dir", dir, "run directory")->required();
+    app->add_option("--set", overrides, "override an analysis key: analysis.KEY=VALUE")
+        ->allow_extra_args(false);
+    app->add_flag("--quiet", quiet, "no progress on stderr");
+    app->add_option("--summary", summary,
+                    "write the results to this JSON file only (default: DIR/analysis.json and "
+                    "/analysis/offline in run.h5; the run's own summary.json and /analysis stay)");
+  }
+
+  int execute() const {
+    for (const auto& o : overrides)
       if (o.rfind("analysis.", 0) != 0)
         throw shearcell::InputError("--set " + o + ": analyze takes only analysis.* keys");
-    return shearcell::analyze_run(analyze_dir, analyze_overrides, quiet, analyze_summary);
+    return shearcell::analyze_run(dir, overrides, quiet, summary);
   }
-  if (*check) {
+};
+
+/// `shearcell check`: the scene's cost as one JSON line.
+struct CheckCommand {
+  std::string path;
+  std::vector<std::string> overrides;
+  CLI::App* app = nullptr;
+
+  void add_to(CLI::App& parent) {
+    app = parent.add_subcommand(
+        "check",
+        "validate a scene and print what a run of it costs (grains, steps) as one JSON line");
+    app->add_option("config", path, "scene config (TOML)")->required();
+    app->add_option("--set", overrides, "override a config key: SECTION.KEY=VALUE (repeatable)")
+        ->allow_extra_args(false);
+  }
+
+  int execute() const {
     const shearcell::Scene scene =
-        shearcell::resolve_scene(shearcell::load_config(check_path, check_overrides));
+        shearcell::resolve_scene(shearcell::load_config(path, overrides));
     const auto& run_config = scene.config.run;
     const double dt = scene.simulation.dt;
     // Steps per unit strain: the cost model of a sweep multiplies them by grains and strains.
@@ -185,12 +172,23 @@ int run_main(int argc, char** argv) {
         run_config.steady_strain_max, run_config.measure_strain);
     return 0;
   }
-  if (*info) {
-    if (!std::filesystem::exists(info_path))
-      throw shearcell::InputError(info_path + ": no such file");
-    if (shearcell::io::is_checkpoint_file(info_path)) {
-      const auto data = shearcell::io::read_checkpoint(info_path);
-      std::printf("%s: shearcell checkpoint (format %lld), verified checksum\n", info_path.c_str(),
+};
+
+/// `shearcell info`: a checkpoint's progress and arrays, or a run file's contents.
+struct InfoCommand {
+  std::string path;
+  CLI::App* app = nullptr;
+
+  void add_to(CLI::App& parent) {
+    app = parent.add_subcommand("info", "what a run or checkpoint file holds");
+    app->add_option("file", path, "run.h5 or checkpoint.h5")->required();
+  }
+
+  int execute() const {
+    if (!std::filesystem::exists(path)) throw shearcell::InputError(path + ": no such file");
+    if (shearcell::io::is_checkpoint_file(path)) {
+      const auto data = shearcell::io::read_checkpoint(path);
+      std::printf("%s: shearcell checkpoint (format %lld), verified checksum\n", path.c_str(),
                   static_cast<long long>(shearcell::io::kCheckpointFormatVersion));
       print_checkpoint_progress(data);
       std::printf("arrays:\n");
@@ -202,18 +200,69 @@ int run_main(int argc, char** argv) {
         std::printf("  text    %-40s %zu bytes\n", name.c_str(), v.size());
       return 0;
     }
-    const shearcell::io::H5mdReader reader(info_path);
+    const shearcell::io::H5mdReader reader(path);
     std::printf("%s", reader.describe().c_str());
     return 0;
   }
-  if (*export_command) {
-    export_request.run_dir = export_dir;
-    export_request.out = export_out;
-    const auto result = shearcell::io::export_trajectory(export_request);
+};
+
+/// `shearcell export`.
+struct ExportCommand {
+  shearcell::io::TrajectoryExportRequest request;
+  std::string dir, out;
+  CLI::App* app = nullptr;
+
+  void add_to(CLI::App& parent) {
+    app = parent.add_subcommand("export",
+                                "the saved frames as extended XYZ (OVITO) or 3D H5MD (MDAnalysis)");
+    app->add_option("dir", dir, "run directory")->required();
+    app->add_option("--format", request.format, "xyz or h5md3d")->required();
+    app->add_option("--frames", request.frames,
+                    "FIRST:LAST:STEP among the saved frames, LAST excluded (default: all)");
+    app->add_option("--out", out,
+                    "file to write (default: DIR/trajectory.xyz or DIR/trajectory.h5md)");
+  }
+
+  int execute() {
+    request.run_dir = dir;
+    request.out = out;
+    const auto result = shearcell::io::export_trajectory(request);
     std::printf("%s: %lld frames (%s)\n", result.out.c_str(), static_cast<long long>(result.frames),
-                export_request.format.c_str());
+                request.format.c_str());
     return 0;
   }
+};
+
+int run_main(int argc, char** argv) {
+  CLI::App app{"shearcell: plane shear of polydisperse disks in a Lees-Edwards cell"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("shearcell ") + SHEARCELL_VERSION + " (" +
+                                        SHEARCELL_SIMD_LEVEL + ")");
+  RunCommand run;
+  AnalyzeCommand analyze;
+  CheckCommand check;
+  InfoCommand info;
+  ExportCommand export_command;
+  run.add_to(app);
+  analyze.add_to(app);
+  check.add_to(app);
+  info.add_to(app);
+  export_command.add_to(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "shearcell: %s (see shearcell --help)\n", e.what());
+    return 2;
+  }
+  if (*run.app) return run.execute();
+  if (*analyze.app) return analyze.execute();
+  if (*check.app) return check.execute();
+  if (*info.app) return info.execute();
+  if (*export_command.app) return export_command.execute();
   return 2;
 }
 

@@ -32,7 +32,7 @@ struct AlignedAllocator {
   /// same L1 and L2 set, more streams than the sets have ways.
   static constexpr std::size_t kHugePage = std::size_t{2} << 20;
   static constexpr std::size_t kHugeFrom = std::size_t{256} << 10;
-  static constexpr std::size_t kStagger = 33 * 64;
+  static constexpr std::size_t kStagger = std::size_t{33} * 64;
   static bool on_huge_pages(std::size_t n) { return n * sizeof(T) >= kHugeFrom; }
   static std::size_t next_offset() {
     static std::atomic<std::size_t> count{0};
@@ -54,8 +54,10 @@ struct AlignedAllocator {
     if (on_huge_pages(n)) {
       // The offset is below one page, so the page start is the allocation.
       const auto at = reinterpret_cast<std::uintptr_t>(p);
-      ::operator delete (reinterpret_cast<void*>(at & ~(kHugePage - 1)),
-                         std::align_val_t{kHugePage});
+      // The page start from the address bits: the allocation is the page.
+      ::operator delete (
+          reinterpret_cast<void*>(at & ~(kHugePage - 1)),  // NOLINT(performance-no-int-to-ptr)
+          std::align_val_t{kHugePage});
       return;
     }
     ::operator delete (p, std::align_val_t{Alignment});

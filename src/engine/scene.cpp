@@ -10,16 +10,19 @@
 
 namespace shearcell {
 
-Scene resolve_scene(const SceneConfig& config) {
-  Scene s;
-  s.config = config;
-  const GrainsConfig& g = config.grains;
-  s.units.length = g.diameter;
-  s.units.stress = config.flow.pressure;
-  s.units.time = g.diameter * std::sqrt(g.density / config.flow.pressure);
+namespace {
 
+/// pi / 4 <d^2>: the mean grain area, in d^2.
+double mean_grain_area(const GrainsConfig& g) {
   const double p = g.polydispersity;
-  const double mean_area = std::numbers::pi / 4.0 * (1.0 + p * p / 3.0);  // pi/4 <d^2>
+  return std::numbers::pi / 4.0 * (1.0 + p * p / 3.0);
+}
+
+/// The cell and the grain count: from the count when given, else from cell.height; the shear
+/// rate in engine units.
+void resolve_cell(const SceneConfig& config, Scene& s) {
+  const GrainsConfig& g = config.grains;
+  const double mean_area = mean_grain_area(g);
   const bool pressure = config.flow.pressure_control;
   if (pressure) {
     if (g.count) {
@@ -59,7 +62,12 @@ Scene resolve_scene(const SceneConfig& config) {
       throw InputError(m.str());
     }
   }
+}
 
+/// The engine's parameters: contact law, time step, list, servo, sampling.
+void resolve_simulation(const SceneConfig& config, Scene& s) {
+  const double p = config.grains.polydispersity;
+  const bool pressure = config.flow.pressure_control;
   SimulationParameters& sp = s.simulation;
   const ContactConfig& c = config.contact;
   // Elastic frictionless grains dissipate nothing: shear heats them without bound, there is no
@@ -99,7 +107,16 @@ Scene resolve_scene(const SceneConfig& config) {
       sp.sample_interval * std::llround(config.output.observable_interval / config.run.timestep /
                                         static_cast<double>(sp.sample_interval)));
   s.msd_steps = std::max<std::int64_t>(1, std::llround(1.0 / config.run.timestep));
+}
 
+/// Refuses a cell too small for the neighbour stencil, naming the key that set its size.
+void check_cell_size(const SceneConfig& config, const Scene& s) {
+  const GrainsConfig& g = config.grains;
+  const double p = g.polydispersity;
+  const double mean_area = mean_grain_area(g);
+  const bool pressure = config.flow.pressure_control;
+  const SimulationParameters& sp = s.simulation;
+  const ContactConfig& c = config.contact;
   // The neighbour stencil needs 4 x 3 cells of one list radius. Under pressure control the cell
   // is not the target: soft contacts let P compress the grains past the packing 0.8 the grain count
   // assumes (measured: about 0.78 + 2 P / k_n during the isotropic preparation, so 0.98 at
@@ -135,6 +152,20 @@ Scene resolve_scene(const SceneConfig& config) {
     }
     throw InputError(m.str());
   }
+}
+
+}  // namespace
+
+Scene resolve_scene(const SceneConfig& config) {
+  Scene s;
+  s.config = config;
+  const GrainsConfig& g = config.grains;
+  s.units.length = g.diameter;
+  s.units.stress = config.flow.pressure;
+  s.units.time = g.diameter * std::sqrt(g.density / config.flow.pressure);
+  resolve_cell(config, s);
+  resolve_simulation(config, s);
+  check_cell_size(config, s);
   return s;
 }
 

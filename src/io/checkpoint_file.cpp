@@ -172,6 +172,8 @@ std::map<std::string, std::vector<T>> read_section(const h5::File& file, std::st
     const std::string type = h5::type_description(dataset);
     const std::vector<hsize_t> shape = h5::shape_of(dataset);
     if (type != expected_type || shape.size() != 1) {
+      // An error path: the temporaries cost nothing that matters.
+      // NOLINTNEXTLINE(performance-inefficient-string-concatenation)
       throw RunError("/" + std::string(section) + "/" + name + " is " + type + " of rank " +
                      std::to_string(shape.size()) + ", expected one-dimensional " +
                      std::string(expected_type));

@@ -52,7 +52,7 @@ Dataset create_extendable_dataset(Location location, std::string_view path,
   }
   // About 32 KiB per chunk: large enough that HDF5's per-chunk index costs stay small, small
   // enough that short runs do not carry megabytes of empty chunk space.
-  constexpr hsize_t kTargetChunkBytes = 32 * 1024;
+  constexpr hsize_t kTargetChunkBytes = hsize_t{32} * 1024;
   const hsize_t row_bytes = product(row_shape) * sizeof(T);
   if (chunk_rows == 0) chunk_rows = std::clamp<hsize_t>(kTargetChunkBytes / row_bytes, 1, 4096);
 

@@ -95,7 +95,9 @@ void walk_tree(Location location, const std::string& prefix, int depth, const Vi
     fail(location.id(), "groups nested too deeply (a link cycle?) below", prefix);
   }
   for (const std::string& name : child_names(location)) {
-    const std::string path = prefix.empty() ? name : prefix + "/" + name;
+    std::string path = prefix;
+    if (!path.empty()) path += '/';
+    path += name;
     const H5I_type_t type = object_type_at(location, name);
     if (type == H5I_GROUP) {
       Group group = open_group(location, name);
