@@ -60,6 +60,8 @@ MsdAccumulator::MsdAccumulator(std::size_t grain_count, const MsdOptions& option
       std::max<std::int64_t>(1, (window_samples_ + options.max_origins - 1) / options.max_origins);
   // Origins at 0, s, 2 s, ... up to the last sample that still has a partner inside the window.
   origin_capacity_ = (window_samples_ - 1) / origin_stride_ + 1;
+  extended_samples_ = window_samples_;
+  origin_limit_ = origin_capacity_;
   lag_samples_ = log_spaced_lags(window_samples_, options.lags_per_decade);
 
   const std::int64_t blocks = options.blocks;
@@ -86,6 +88,25 @@ MsdAccumulator::MsdAccumulator(std::size_t grain_count, const MsdOptions& option
   chunk_partial_.reserve(2 * std::max<std::size_t>(1, chunks) * lags);
 }
 
+void MsdAccumulator::extend_window(double factor) {
+  if (!(factor >= 1.0) || !std::isfinite(factor))
+    throw std::invalid_argument("MSD: a window can only be lengthened (factor >= 1)");
+  const std::int64_t samples = std::llround(static_cast<double>(window_samples_) * factor);
+  if (samples <= extended_samples_) return;
+  extended_samples_ = samples;
+  origin_limit_ = (extended_samples_ - 1) / origin_stride_ + 1;
+  // Blocks of the laid-out pattern, as many as end inside the lengthened window.
+  const auto laid_out = static_cast<std::int64_t>(options_.blocks);
+  const std::int64_t blocks = extended_samples_ * laid_out / window_samples_;
+  for (auto b = static_cast<std::int64_t>(block_start_.size()); b < blocks; ++b) {
+    block_start_.push_back(b * window_samples_ / laid_out);
+    block_end_.push_back((b + 1) * window_samples_ / laid_out);
+  }
+  const std::size_t cells = block_start_.size() * lag_samples_.size();
+  block_sum_.resize(cells, 0.0);
+  block_count_.resize(cells, 0);
+}
+
 void MsdAccumulator::add_sample(double time, std::span<const double> dy_unwrapped_by_id) {
   if (dy_unwrapped_by_id.size() != grain_count_) {
     throw std::invalid_argument("MSD: add_sample got " + std::to_string(dy_unwrapped_by_id.size()) +
@@ -110,15 +131,27 @@ void MsdAccumulator::add_sample(double time, std::span<const double> dy_unwrappe
     const std::int64_t origin_sample = sample - lag_samples_[k];
     if (origin_sample < 0) break;  // lags ascend: every later one reaches back further
     if (origin_sample % origin_stride_ != 0) continue;
-    const std::int64_t slot = origin_sample / origin_stride_;
-    if (slot >= stored_origins_) continue;
+    const std::int64_t origin = origin_sample / origin_stride_;
+    // Only the window's origins pair (the ring also holds those taken past its end, which a
+    // lengthened window uses); a lag of at most M never reaches an overwritten one.
+    if (origin >= stored_origins_ || origin >= origin_limit_ ||
+        origin < stored_origins_ - origin_capacity_)
+      continue;
     pair_lag_.push_back(static_cast<std::int64_t>(k));
-    pair_origin_.push_back(slot);
+    pair_origin_.push_back(origin);
   }
   process_pairs(dy_unwrapped_by_id);
 
-  if (sample % origin_stride_ == 0 && sample / origin_stride_ < origin_capacity_) {
-    origin_dy_.insert(origin_dy_.end(), dy_unwrapped_by_id.begin(), dy_unwrapped_by_id.end());
+  // Every s-th sample is an origin, in the ring: past the window's origins too, so that a window
+  // lengthened after its end has every origin it would have had if lengthened before.
+  if (sample % origin_stride_ == 0) {
+    if (stored_origins_ < origin_capacity_) {
+      origin_dy_.insert(origin_dy_.end(), dy_unwrapped_by_id.begin(), dy_unwrapped_by_id.end());
+    } else {  // the slot of the origin the longest lag has passed (M <= capacity s)
+      const auto slot = static_cast<std::size_t>(stored_origins_ % origin_capacity_);
+      std::copy(dy_unwrapped_by_id.begin(), dy_unwrapped_by_id.end(),
+                origin_dy_.begin() + static_cast<std::ptrdiff_t>(slot * grain_count_));
+    }
     ++stored_origins_;
   }
   ++sample_count_;
@@ -142,7 +175,8 @@ void MsdAccumulator::process_pairs(std::span<const double> dy) {
     const std::size_t end = std::min(grains, begin + kChunkGrains);
     const double chunk_grains = static_cast<double>(end - begin);
     for (std::size_t p = 0; p < pairs; ++p) {
-      const double* origin = origin_dy_.data() + pair_origin_[p] * grains;
+      const double* origin =
+          origin_dy_.data() + static_cast<std::size_t>(pair_origin_[p] % origin_capacity_) * grains;
       const double sum = lane_sum<1>(current, origin, begin, end, 0.0);
       double* partial = chunk_partial_.data() + 2 * (chunk * pairs + p);
       partial[0] = sum;
@@ -234,12 +268,14 @@ MsdResult MsdAccumulator::result() const {
 }
 
 std::vector<std::int64_t> MsdAccumulator::checkpoint_layout() const {
-  return {static_cast<std::int64_t>(grain_count_),
-          window_samples_,
-          origin_stride_,
-          origin_capacity_,
-          static_cast<std::int64_t>(lag_samples_.size()),
-          static_cast<std::int64_t>(block_start_.size())};
+  std::vector<std::int64_t> layout = {static_cast<std::int64_t>(grain_count_),
+                                      window_samples_,
+                                      origin_stride_,
+                                      origin_capacity_,
+                                      static_cast<std::int64_t>(lag_samples_.size()),
+                                      static_cast<std::int64_t>(block_start_.size())};
+  if (extended_samples_ != window_samples_) layout.push_back(extended_samples_);
+  return layout;
 }
 
 void MsdAccumulator::check_checkpoint_layout(const std::vector<std::int64_t>& layout) const {
@@ -260,10 +296,11 @@ void MsdAccumulator::restore_checkpoint_counters(const std::vector<std::int64_t>
                                                  const std::vector<double>& first_time) {
   const std::size_t lags = lag_samples_.size();
   const std::size_t block_cells = block_start_.size() * lags;
-  if (samples.size() != 2 || samples[1] < 0 || samples[1] > origin_capacity_ ||
-      first_time.size() != 1 || lag_count_.size() != lags || lag_sum_.size() != lags ||
-      block_count_.size() != block_cells || block_sum_.size() != block_cells ||
-      origin_dy_.size() != static_cast<std::size_t>(samples[1]) * grain_count_) {
+  if (samples.size() != 2 || samples[1] < 0 || first_time.size() != 1 ||
+      lag_count_.size() != lags || lag_sum_.size() != lags || block_count_.size() != block_cells ||
+      block_sum_.size() != block_cells ||
+      origin_dy_.size() !=
+          static_cast<std::size_t>(std::min(samples[1], origin_capacity_)) * grain_count_) {
     throw std::invalid_argument("MSD checkpoint: array sizes inconsistent with the layout");
   }
   sample_count_ = samples[0];

@@ -32,6 +32,15 @@
 //   pairs lying wholly inside it and is fitted over the same lag range. With D_b the block slopes,
 //   SE = std(D_b, ddof = 1) / sqrt(B). NaN when a block has fewer than 2 lags in the fit range
 //   (a window shorter than about blocks * fit_from / gamma_dot) or when blocks = 1.
+// - Lengthened window (extend_window, a run continued past the window it was laid out with): the
+//   lags, the origin stride s and the time blocks' width stay as laid out, so the curve's range
+//   and the fit range (up to T / blocks of the laid-out T) do not move; origins keep being taken
+//   every s samples up to the new end, M' = round(M factor), in a ring of the same capacity (an
+//   origin is dropped once the longest lag has passed it, M <= capacity s), so memory stays the
+//   same. The ring takes every s-th sample past the window's end too, without pairing it, so a
+//   window lengthened after its end pairs the same origins as one lengthened before it; time blocks
+//   [floor(b M / B), floor((b + 1) M / B)] continue for b = B .. floor(M' B / M) - 1. More origins
+//   and more blocks: the same D with a smaller error.
 // - Crossover: the log-log slope between consecutive lags, placed at their geometric mean time;
 //   the first place where it falls from >= 1.5 to < 1.5, interpolated linearly in log t; the MSD
 //   there is interpolated linearly in log-log between the bracketing lags. NaN when never crossed.
@@ -103,6 +112,12 @@ class MsdAccumulator {
   std::int64_t origin_stride() const { return origin_stride_; }
   const MsdOptions& options() const { return options_; }
 
+  /// Lengthens the window to `factor` (>= 1) times the laid-out one (see the header comment);
+  /// before or after samples arrive, and again for a longer one. std::invalid_argument below 1.
+  void extend_window(double factor);
+  /// The window's length in samples after extend_window (M when not lengthened).
+  std::int64_t extended_samples() const { return extended_samples_; }
+
   /// The curve, fit, block error and crossover from the samples so far.
   MsdResult result() const;
 
@@ -167,9 +182,11 @@ class MsdAccumulator {
 
   std::size_t grain_count_;
   MsdOptions options_;
-  std::int64_t window_samples_;  ///< M: the longest lag, in samples
-  std::int64_t origin_stride_;   ///< s
-  std::int64_t origin_capacity_;
+  std::int64_t window_samples_;    ///< M: the longest lag, in samples
+  std::int64_t origin_stride_;     ///< s
+  std::int64_t origin_capacity_;   ///< origin slots (a ring once origins outnumber them)
+  std::int64_t extended_samples_;  ///< M': the window's end in samples (M unless lengthened)
+  std::int64_t origin_limit_;      ///< origins that pair: those below M'
   std::vector<std::int64_t> lag_samples_;
   std::vector<std::int64_t> block_start_, block_end_;  ///< sample bounds of each time block
   std::int64_t block_samples_;  ///< the shortest block, in samples: the longest fitted lag
@@ -178,8 +195,9 @@ class MsdAccumulator {
   std::int64_t sample_count_ = 0;
   double first_time_ = 0.0;
   std::int64_t stored_origins_ = 0;
-  std::vector<double> origin_dy_;  ///< origin slot o holds dy at sample o * s, grain-contiguous
-  std::vector<double> lag_sum_;    ///< per lag: sum over pairs of the pair's grain-mean square
+  /// Origin k in slot k % capacity holds dy at sample k s, grain-contiguous.
+  std::vector<double> origin_dy_;
+  std::vector<double> lag_sum_;  ///< per lag: sum over pairs of the pair's grain-mean square
   std::vector<std::int64_t> lag_count_;
   std::vector<double> block_sum_;  ///< [block * lags + lag]
   std::vector<std::int64_t> block_count_;

@@ -181,7 +181,7 @@ void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::sp
   binning.cutoff_squared = half_side < last_edge ? half_side * half_side : last_edge * last_edge;
 
   const auto block = static_cast<std::size_t>(std::min<std::int64_t>(
-      options_.blocks - 1, snapshots_ * options_.blocks / options_.expected_snapshots));
+      block_count() - 1, snapshots_ * options_.blocks / options_.expected_snapshots));
   std::int64_t* block_all = block_all_.data() + block * bins_;
   std::int64_t* block_same = block_same_.data() + block * bins_;
 
@@ -398,12 +398,14 @@ double PairCorrelationAccumulator::vortex_size(std::span<const double> bin_centr
 }
 
 std::vector<std::int64_t> PairCorrelationAccumulator::checkpoint_layout() const {
-  return {bins_,
-          options_.blocks,
-          options_.expected_snapshots,
-          options_.self_pairs ? 1 : 0,
-          options_.reference_every,
-          near_bins_};
+  std::vector<std::int64_t> layout = {bins_,
+                                      options_.blocks,
+                                      options_.expected_snapshots,
+                                      options_.self_pairs ? 1 : 0,
+                                      options_.reference_every,
+                                      near_bins_};
+  if (block_count() != options_.blocks) layout.push_back(block_count());
+  return layout;
 }
 
 void PairCorrelationAccumulator::check_checkpoint_layout(
@@ -417,9 +419,20 @@ void PairCorrelationAccumulator::check_checkpoint_layout(
   }
 }
 
+void PairCorrelationAccumulator::extend_blocks(std::int64_t blocks) {
+  if (blocks <= block_count()) return;
+  const auto b = static_cast<std::size_t>(blocks);
+  block_snapshots_.resize(b, 0);
+  block_all_.resize(b * static_cast<std::size_t>(bins_), 0);
+  block_same_.resize(b * static_cast<std::size_t>(bins_), 0);
+  block_self_all_.resize(b, 0);
+  block_self_same_.resize(b, 0);
+  block_reference_snapshots_.resize(b, 0);
+}
+
 void PairCorrelationAccumulator::restore_checkpoint_counters(
     const std::vector<std::int64_t>& snapshots) {
-  const auto blocks = static_cast<std::size_t>(options_.blocks);
+  const auto blocks = static_cast<std::size_t>(block_count());
   const std::size_t block_bins = blocks * static_cast<std::size_t>(bins_);
   if (snapshots.size() != 1 || block_snapshots_.size() != blocks ||
       block_all_.size() != block_bins || block_same_.size() != block_bins ||

@@ -22,9 +22,10 @@
 //   give it to well below the spread of the same-vortex counts. There all(r) = counted(r) S_range
 //   / R for a range of S_range snapshots (the window, a block) with R references in the window.
 // - g = same / all per bin, 0 for a bin with no pairs. l is NaN when sum g = 0 (no vortex seen).
-// - Standard error of l: snapshot k falls in block min(B - 1, k B / expected_snapshots) of B
-//   (10) contiguous blocks; l_b from each non-empty block's own g; SE = std(l_b, ddof = 1) /
-//   sqrt(#blocks used); NaN with fewer than two usable blocks.
+// - Standard error of l: snapshot k falls in block min(B' - 1, k B / expected_snapshots) of B'
+//   contiguous blocks (B' = B = 10 unless extend_blocks added more of the same width); l_b from
+//   each non-empty block's own g; SE = std(l_b, ddof = 1) / sqrt(#blocks used); NaN with fewer than
+//   two usable blocks.
 // - Cost: O(N^2 / 2) pairs per reference snapshot, OpenMP over rows i with per-thread histograms;
 //   counts are integers, so results are identical for every thread count and schedule.
 #include <cstdint>
@@ -93,6 +94,11 @@ class PairCorrelationAccumulator {
 
   PairCorrelationResult result() const;
 
+  /// More snapshot blocks after the last, for a lengthened window: snapshot k then falls in block
+  /// min(blocks - 1, k B / expected_snapshots) with B the laid-out count, so the blocks keep their
+  /// width in snapshots. Existing counts stay; fewer blocks than now changes nothing.
+  void extend_blocks(std::int64_t blocks);
+
   /// l = (sum_b (r_b + d) g_b + d self_g) / (sum_b g_b + self_g), d = 1; pass self_g = 0 to leave
   /// the self bin out. NaN when the denominator is 0. The default reading; result() applies the
   /// options' weight and distance.
@@ -140,8 +146,9 @@ class PairCorrelationAccumulator {
   void summarise(std::size_t first, std::size_t last, std::vector<double>& all,
                  std::vector<std::int64_t>& same, std::int64_t& self_all,
                  std::int64_t& self_same) const;
-  /// Bins, blocks, expected snapshots, self pairs, reference interval, near bins; checkpoints
-  /// with only the first four count all pairs in every snapshot.
+  /// Bins, blocks, expected snapshots, self pairs, reference interval, near bins, then the
+  /// extended block count when extend_blocks added any; checkpoints with only the first four
+  /// count all pairs in every snapshot.
   std::vector<std::int64_t> checkpoint_layout() const;
   static constexpr std::size_t kEverySnapshotLayoutSize = 4;
   void count_all_pairs_in_every_snapshot() {
@@ -154,6 +161,9 @@ class PairCorrelationAccumulator {
   void restore_checkpoint_counters(const std::vector<std::int64_t>& snapshots);
   double size_of(const std::vector<double>& all, const std::vector<std::int64_t>& same,
                  std::int64_t self_all, std::int64_t self_same) const;
+
+  /// Snapshot blocks: options_.blocks, or more after extend_blocks.
+  std::int64_t block_count() const { return static_cast<std::int64_t>(block_snapshots_.size()); }
 
   PairCorrelationOptions options_;
   std::int32_t bins_;

@@ -30,7 +30,7 @@ void check_sets(const VortexSets& sets, std::size_t grains) {
 }  // namespace
 
 VortexTracker::VortexTracker(std::size_t grains, const VortexTrackOptions& options)
-    : options_(options), grains_(grains) {
+    : options_(options), grains_(grains), blocks_(options.blocks) {
   if (!(options.interval > 0.0) || !(options.overlap > 0.0 && options.overlap <= 1.0) ||
       options.blocks < 1 || options.expected_frames < 1) {
     throw std::invalid_argument(
@@ -43,7 +43,7 @@ VortexTracker::VortexTracker(std::size_t grains, const VortexTrackOptions& optio
 }
 
 std::int64_t VortexTracker::block_of(std::int64_t frame) const {
-  return std::min(options_.blocks - 1, frame * options_.blocks / options_.expected_frames);
+  return std::min(blocks_ - 1, frame * options_.blocks / options_.expected_frames);
 }
 
 FrameMatch VortexTracker::match(const VortexSets& previous, const VortexSets& current,
@@ -298,7 +298,7 @@ VortexTrackResult VortexTracker::result() const {
   }
   // Jackknife over birth blocks: the estimate without each non-empty block.
   std::vector<double> leave_out;
-  for (std::int64_t b = 0; b < options_.blocks; ++b) {
+  for (std::int64_t b = 0; b < blocks_; ++b) {
     std::vector<double> l;
     std::vector<std::uint8_t> c;
     bool present = false;
@@ -320,7 +320,7 @@ VortexTrackResult VortexTracker::result() const {
   }
 
   // Rotation and drift: means over observations, errors over frame blocks.
-  const auto blocks = static_cast<std::size_t>(options_.blocks);
+  const auto blocks = static_cast<std::size_t>(blocks_);
   std::vector<double> rotation_sum(blocks, 0), drift_sum(blocks, 0), count(blocks, 0);
   double rotation_total = 0, drift_total = 0;
   for (std::size_t k = 0; k < observation_track_.size(); ++k) {
@@ -387,7 +387,10 @@ std::vector<std::int64_t> VortexTracker::track_table() const {
 }
 
 std::vector<std::int64_t> VortexTracker::checkpoint_layout() const {
-  return {static_cast<std::int64_t>(grains_), options_.blocks, options_.expected_frames};
+  std::vector<std::int64_t> layout = {static_cast<std::int64_t>(grains_), options_.blocks,
+                                      options_.expected_frames};
+  if (blocks_ != options_.blocks) layout.push_back(blocks_);
+  return layout;
 }
 
 void VortexTracker::check_checkpoint_layout(const std::vector<std::int64_t>& layout,

@@ -32,6 +32,7 @@
 // first frame of the stay to the last. Stays that began in the first frame or last to the last
 // frame are left out (not completed). s = RMS of the completed steps, its error from `blocks`
 // blocks of stays by end frame (s per block, standard error of their mean).
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -93,6 +94,9 @@ class VortexTracker {
                  std::span<const std::int32_t> grain_label);
 
   VortexTrackResult result() const;
+  /// More frame blocks after the last, for a lengthened window: frame f then falls in block
+  /// min(blocks - 1, f B / expected_frames), B the laid-out count, so blocks keep their width.
+  void extend_blocks(std::int64_t blocks) { blocks_ = std::max(blocks_, blocks); }
   const VortexTrackOptions& options() const { return options_; }
   std::int64_t frames() const { return frames_; }
 
@@ -158,6 +162,7 @@ class VortexTracker {
 
   VortexTrackOptions options_;
   std::size_t grains_;
+  std::int64_t blocks_;  ///< options_.blocks, or more after extend_blocks
 
   // State (checkpointed).
   std::int64_t frames_ = 0;

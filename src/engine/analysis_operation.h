@@ -19,6 +19,9 @@ class AnalysisOperation {
   /// At the start of the measured window: the analyses the config asks for, if any.
   void start(const RunContext& run);
   void after_step(const RunContext& run);
+  /// A window lengthened on resume (RunContext::window_layout_strain): the analyses run on to
+  /// run.measure_strain, and take what the loaded state is already due (OnlineAnalysis).
+  void extend(const RunContext& run);
   /// The analyses' summary keys and /analysis arrays (nothing when none ran).
   void report(io::SummaryJson& summary, io::H5mdWriter& writer);
   bool active() const { return analysis_ != nullptr; }
@@ -31,7 +34,8 @@ class AnalysisOperation {
     a.integer("driver/has_analysis", has_analysis);
     if constexpr (A::kLoading) {
       if (has_analysis && !analysis_)
-        analysis_ = std::make_unique<OnlineAnalysis>(run.scene, run.sim);
+        analysis_ = std::make_unique<OnlineAnalysis>(run.scene, run.sim, run.window_layout_strain,
+                                                     run.window_loaded_strain);
     }
     if (analysis_) analysis_->visit(a);
   }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "src/core/block_error.h"
@@ -16,6 +17,18 @@ namespace shearcell {
 /// clamped to 5..25.
 inline std::int64_t measure_block_count(double measure_strain) {
   return std::clamp<std::int64_t>(std::llround(std::floor(measure_strain)), 5, 25);
+}
+
+/// Blocks of a window laid out with length `layout_strain` and lengthened to `window_strain`:
+/// the laid-out blocks' width is kept, so the window must be a whole number of them (to 1e-9 of a
+/// block); nullopt when it is not.
+inline std::optional<std::int64_t> extended_block_count(double layout_strain,
+                                                        double window_strain) {
+  const auto laid_out = measure_block_count(layout_strain);
+  const double blocks = window_strain / layout_strain * static_cast<double>(laid_out);
+  const double whole = std::round(blocks);
+  if (!(std::fabs(blocks - whole) <= 1e-9 * std::max(1.0, whole)) || whole < 1) return std::nullopt;
+  return static_cast<std::int64_t>(whole);
 }
 
 class BlockAccumulator {
@@ -61,6 +74,13 @@ class BlockAccumulator {
   }
   std::pair<double, double> mean_and_error() const {
     return mean_and_error({this}, [](const std::vector<double>& m) { return m[0]; });
+  }
+
+  /// More blocks after the last (a lengthened window); the existing ones keep their sums.
+  void extend(std::size_t blocks) {
+    if (blocks <= sums_.size()) return;
+    sums_.resize(blocks, 0.0);
+    counts_.resize(blocks, 0);
   }
 
   // Checkpointing.

@@ -91,7 +91,7 @@ void CheckpointOperation::write(const std::function<void(SavingArchive&)>& visit
 }
 
 void CheckpointOperation::load(
-    const std::function<void(LoadingArchive&, const std::optional<std::string>&)>& visit_all) {
+    const std::function<void(LoadingArchive&, const ResumeChanges&)>& visit_all) {
   const io::CheckpointData data = io::read_checkpoint(path_);
   const auto it = data.texts.find("config");
   if (it == data.texts.end())
@@ -104,11 +104,17 @@ void CheckpointOperation::load(
   if (const auto difference = first_config_difference(it->second, config_text_, changeable))
     throw InputError("--resume: the config differs from the checkpointed run's in " + *difference +
                      "; on --resume only " + joined(changeable) + " may change");
-  const std::optional<std::string> window_change =
-      first_config_difference(it->second, config_text_, kResumeFreeKeys);
+  ResumeChanges changes;
+  std::vector<std::string_view> free_and_length = kResumeFreeKeys;
+  free_and_length.push_back(kResumeLengthenKey);
+  changes.before_window_change = first_config_difference(it->second, config_text_, free_and_length);
+  changes.checkpointed_measure_strain =
+      parse(it->second, "the checkpointed config").run.measure_strain;
+  changes.measure_strain_changed = !same(changes.checkpointed_measure_strain,
+                                         parse(config_text_, "the config").run.measure_strain);
   LoadingArchive a(data, path_.string());
   try {
-    visit_all(a, window_change);
+    visit_all(a, changes);
   } catch (const std::invalid_argument& e) {
     throw InputError(path_.string() + ": corrupted or foreign checkpoint (" + e.what() + ")");
   }

@@ -21,9 +21,22 @@ namespace shearcell {
 inline const std::vector<std::string_view> kResumeFreeKeys = {"run.threads",
                                                               "output.checkpoint_minutes"};
 /// Keys a resumed run may also change while its measured window has not begun (the window's
-/// blocks, MSD lags and snapshot strains are laid out from them when it opens).
+/// blocks, MSD lags and snapshot strains are laid out from them when it opens). Once it has
+/// begun, run.measure_strain may still grow (kResumeLengthenKey: the run driver checks how).
 inline const std::vector<std::string_view> kResumeBeforeWindowKeys = {"run.measure_strain",
                                                                       "run.steady_strain_max"};
+inline constexpr std::string_view kResumeLengthenKey = "run.measure_strain";
+
+/// What a resumed config changes beside kResumeFreeKeys, for the run driver to judge against
+/// the checkpointed phase.
+struct ResumeChanges {
+  /// The first change of a kResumeBeforeWindowKeys key other than kResumeLengthenKey (named,
+  /// with both values).
+  std::optional<std::string> before_window_change;
+  /// run.measure_strain in the checkpoint, and whether the given config changes it.
+  double checkpointed_measure_strain = 0;
+  bool measure_strain_changed = false;
+};
 
 /// The first key (in the schema's order) whose value differs between two config texts, both
 /// parsed with the config loader, the keys `ignored` aside; nullopt when they are the same scene.
@@ -48,10 +61,9 @@ class CheckpointOperation {
   /// Writes checkpoint.h5 atomically from `visit_all` (this operation's visit included).
   void write(const std::function<void(SavingArchive&)>& visit_all);
   /// Reads checkpoint.h5, checks that it is this scene's (only kResumeFreeKeys and
-  /// kResumeBeforeWindowKeys may differ), and loads it through `visit_all`, which is told the
-  /// first change of a kResumeBeforeWindowKeys key (to refuse it once the window has begun).
-  void load(
-      const std::function<void(LoadingArchive&, const std::optional<std::string>&)>& visit_all);
+  /// kResumeBeforeWindowKeys may differ), and loads it through `visit_all`, which is told what
+  /// changes (to refuse what the checkpointed phase no longer allows).
+  void load(const std::function<void(LoadingArchive&, const ResumeChanges&)>& visit_all);
 
   const Trigger& trigger() const { return trigger_; }
   const std::string& config_text() const { return config_text_; }

@@ -56,18 +56,33 @@ void VortexAnalysis::add(std::span<const double> x, std::span<const double> y,
   label_frames.push_back(frame);
 }
 
-VortexTrackOptions track_options(const SceneConfig& c) {
+namespace {
+
+/// Tracking frames in a window of `window_strain`: one every interval from its start.
+std::int64_t tracking_frames(double window_strain, double interval) {
+  return static_cast<std::int64_t>(std::floor(window_strain / interval + 1e-9)) + 1;
+}
+
+VortexTrackOptions track_options(const SceneConfig& c, double layout_strain) {
   VortexTrackOptions o;
   o.interval = c.analysis.track_interval;
   o.overlap = c.analysis.track_overlap;
-  o.expected_frames =
-      static_cast<std::int64_t>(std::floor(c.run.measure_strain / o.interval + 1e-9)) + 1;
+  o.expected_frames = tracking_frames(layout_strain, o.interval);
   return o;
 }
 
+/// Blocks of `laid_out` for `items` items when `expected` of them fill the laid-out blocks (item
+/// k in block k laid_out / expected): at least the laid-out count.
+std::int64_t blocks_for(std::int64_t items, std::int64_t expected, std::int64_t laid_out) {
+  if (items <= expected) return laid_out;
+  return std::max(laid_out, (items - 1) * laid_out / expected + 1);
+}
+
+}  // namespace
+
 VortexTrackAnalysis::VortexTrackAnalysis(const SceneConfig& config,
-                                         std::span<const double> radius_by_id)
-    : tracker(radius_by_id.size(), track_options(config)) {
+                                         std::span<const double> radius_by_id, double layout_strain)
+    : tracker(radius_by_id.size(), track_options(config, layout_strain)) {
   if (config.analysis.jamming_threshold == "touching")
     touching_radius_ = std::vector<double>(radius_by_id.begin(), radius_by_id.end());
 }
@@ -81,14 +96,15 @@ void VortexTrackAnalysis::add(std::span<const double> x, std::span<const double>
                     detector_.grain_label());
 }
 
-OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim)
-    : scene_(scene), sim_(sim) {
+OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim, double layout_strain,
+                               double window_strain)
+    : scene_(scene), sim_(sim), layout_strain_(layout_strain), window_strain_(window_strain) {
   const SceneConfig& c = scene.config;
   const std::size_t n = sim.grains.size();
   if (c.analysis.msd) {
     MsdOptions o;
     o.sample_interval = static_cast<double>(scene.msd_steps) * sim.parameters().dt;
-    o.window_length = c.run.measure_strain / scene.shear_rate;
+    o.window_length = layout_strain / scene.shear_rate;
     o.shear_rate = scene.shear_rate;
     o.fit_from = c.analysis.fit_from;
     msd_.emplace(n, o);
@@ -96,24 +112,65 @@ OnlineAnalysis::OnlineAnalysis(const Scene& scene, const Simulation& sim)
   start_box_ = sim.box;
   if (c.analysis.vortices)
     vortices_ = std::make_unique<VortexAnalysis>(c, start_box_, radius_by_id(sim));
-  if (c.analysis.tracking) tracks_ = std::make_unique<VortexTrackAnalysis>(c, radius_by_id(sim));
+  if (c.analysis.tracking)
+    tracks_ = std::make_unique<VortexTrackAnalysis>(c, radius_by_id(sim), layout_strain);
+  extend_layout();
+}
+
+SnapshotPlan OnlineAnalysis::window_plan(double window_strain) const {
+  const SceneConfig& c = scene_.config;
+  const double frame_interval =
+      c.output.frame_interval && *c.output.frame_interval > 0 ? *c.output.frame_interval : 0.0;
+  return plan_window_snapshots(layout_strain_, window_strain, frame_interval, c.analysis.snapshots,
+                               static_cast<std::uint64_t>(c.run.seed));
+}
+
+void OnlineAnalysis::extend_layout() {
+  if (window_strain_ == layout_strain_) return;
+  if (msd_) msd_->extend_window(window_strain_ / layout_strain_);
+  const SceneConfig& c = scene_.config;
+  if (vortices_) {
+    const PairCorrelationOptions& o = vortices_->pair_correlation.options();
+    const auto snapshots = static_cast<std::int64_t>(window_plan(window_strain_).strains.size());
+    vortices_->pair_correlation.extend_blocks(
+        blocks_for(snapshots, o.expected_snapshots, o.blocks));
+  }
+  if (tracks_) {
+    const VortexTrackOptions& o = tracks_->tracker.options();
+    tracks_->tracker.extend_blocks(blocks_for(
+        tracking_frames(window_strain_, c.analysis.track_interval), o.expected_frames, o.blocks));
+  }
 }
 
 void OnlineAnalysis::start(const Simulation& sim) {
-  const SceneConfig& c = scene_.config;
   start_step_ = sim.step;
   start_strain_ = sim.strain;
   next_snapshot_ = 0;
   next_track_frame_ = 0;
-  const auto seed = static_cast<std::uint64_t>(c.run.seed);
-  const std::vector<double> frames =
-      c.output.frame_interval && *c.output.frame_interval > 0
-          ? frame_strains(c.run.measure_strain, *c.output.frame_interval)
-          : std::vector<double>{};
-  const SnapshotPlan plan =
-      plan_snapshots(c.run.measure_strain, frames, c.analysis.snapshots, seed);
+  const SnapshotPlan plan = window_plan(window_strain_);
   snapshot_strains_ = plan.strains;
   snapshot_frames_ = plan.frames;
+}
+
+void OnlineAnalysis::extend_to(double window_strain) {
+  if (!(window_strain > window_strain_)) return;
+  window_strain_ = window_strain;
+  extend_layout();
+  // The snapshots taken stay as they were; then the lengthened plan's others, in its order.
+  const auto taken = static_cast<std::size_t>(next_snapshot_);
+  std::vector<double> strains(snapshot_strains_.begin(), snapshot_strains_.begin() + taken);
+  std::vector<std::int64_t> frames(snapshot_frames_.begin(), snapshot_frames_.begin() + taken);
+  const SnapshotPlan plan = window_plan(window_strain_);
+  for (std::size_t k = 0; k < plan.strains.size(); ++k) {
+    bool was_taken = false;
+    for (std::size_t t = 0; t < taken && !was_taken; ++t)
+      was_taken = strains[t] == plan.strains[k] && frames[t] == plan.frames[k];
+    if (was_taken) continue;
+    strains.push_back(plan.strains[k]);
+    frames.push_back(plan.frames[k]);
+  }
+  snapshot_strains_ = std::move(strains);
+  snapshot_frames_ = std::move(frames);
 }
 
 void OnlineAnalysis::gather_by_id(const Simulation& sim) {
@@ -134,6 +191,14 @@ void OnlineAnalysis::after_step(const Simulation& sim) {
     ThreadTeam::shared().park();  // the analyses run OpenMP regions (thread_team.h)
     msd_->add_sample(static_cast<double>(since / scene_.msd_steps) * interval, dy_);
   }
+  take_snapshots(sim);
+}
+
+void OnlineAnalysis::take_due_snapshots(const Simulation& sim) {
+  take_snapshots(sim);
+}
+
+void OnlineAnalysis::take_snapshots(const Simulation& sim) {
   bool gathered = false;
   if (tracks_) {
     const double interval = tracks_->tracker.options().interval;

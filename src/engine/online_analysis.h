@@ -13,6 +13,7 @@
 #include "src/analysis/vortices.h"
 #include "src/engine/scene.h"
 #include "src/engine/simulation.h"
+#include "src/engine/snapshot_schedule.h"
 #include "src/engine/state_archive.h"
 #include "src/io/h5md_writer.h"
 #include "src/io/summary_json.h"
@@ -47,7 +48,9 @@ class VortexAnalysis {
 /// the snapshots' are, into the tracker.
 class VortexTrackAnalysis {
  public:
-  VortexTrackAnalysis(const SceneConfig& config, std::span<const double> radius_by_id);
+  /// Its frames' blocks laid out over a window of `layout_strain`.
+  VortexTrackAnalysis(const SceneConfig& config, std::span<const double> radius_by_id,
+                      double layout_strain);
   void add(std::span<const double> x, std::span<const double> y, std::span<const double> vx,
            std::span<const double> vy, std::span<const double> displacement_y,
            const LeesEdwardsBox& box);
@@ -74,11 +77,22 @@ void report_analysis(const std::optional<MsdResult>& msd, const VortexAnalysis* 
 
 class OnlineAnalysis {
  public:
-  OnlineAnalysis(const Scene& scene, const Simulation& sim);
+  /// The analyses of a window laid out with length `layout_strain` (the MSD's lags, the snapshot
+  /// spacing and the blocks of every error), lengthened to `window_strain` (>= layout_strain:
+  /// extend_to's layout, without planning snapshots: a checkpoint being loaded holds the plan).
+  OnlineAnalysis(const Scene& scene, const Simulation& sim, double layout_strain,
+                 double window_strain);
   /// At the start of the measured window.
   void start(const Simulation& sim);
   /// After every step of the measured window.
   void after_step(const Simulation& sim);
+  /// Lengthens the window to `window_strain` (a resumed run): the MSD takes origins up to the new
+  /// end, the blocks of the errors continue at their width, and the snapshots of the further
+  /// stretches are planned (plan_window_snapshots) after those already taken. Shorter: nothing.
+  void extend_to(double window_strain);
+  /// After extend_to on a loaded state: the snapshots and tracking frames whose strain the run
+  /// has already reached, taken from that state (the MSD's sample of this step was taken).
+  void take_due_snapshots(const Simulation& sim);
   void report(io::SummaryJson& summary, io::H5mdWriter& writer) const;
 
   template <class A>
@@ -91,8 +105,10 @@ class OnlineAnalysis {
     a.real("analysis/start_length", start_box_.length);
     a.real("analysis/start_height", start_box_.height);
     if constexpr (A::kLoading) {
-      if (vortices_)
+      if (vortices_) {
         vortices_ = std::make_unique<VortexAnalysis>(scene_.config, start_box_, radius_by_id(sim_));
+        extend_layout();
+      }
     }
     if (msd_) msd_->visit(a, "analysis/msd/");
     if (vortices_) {
@@ -108,16 +124,28 @@ class OnlineAnalysis {
     // Only with tracking on, so checkpoints of runs without it keep the fields they always had.
     if (tracks_) {
       a.integer("analysis/next_track_frame", next_track_frame_);
-      if constexpr (A::kLoading)
-        tracks_ = std::make_unique<VortexTrackAnalysis>(scene_.config, radius_by_id(sim_));
+      if constexpr (A::kLoading) {
+        tracks_ = std::make_unique<VortexTrackAnalysis>(scene_.config, radius_by_id(sim_),
+                                                        layout_strain_);
+        extend_layout();
+      }
       tracks_->tracker.visit(a, "analysis/tracks/");
     }
   }
 
  private:
   void gather_by_id(const Simulation& sim);
+  /// The snapshots of a window of `window_strain` (plan_window_snapshots).
+  SnapshotPlan window_plan(double window_strain) const;
+  /// The accumulators' blocks and the MSD's origins for window_strain_ (no-ops when they have
+  /// them).
+  void extend_layout();
+  /// The vortex snapshots and tracking frames due at this step.
+  void take_snapshots(const Simulation& sim);
   const Scene& scene_;
   const Simulation& sim_;
+  double layout_strain_;  ///< the window as laid out (RunContext::window_layout_strain)
+  double window_strain_;  ///< as lengthened
   std::optional<MsdAccumulator> msd_;
   std::unique_ptr<VortexAnalysis> vortices_;
   std::unique_ptr<VortexTrackAnalysis> tracks_;

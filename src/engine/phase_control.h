@@ -38,6 +38,11 @@ class PhaseControl {
   Event after_step(RunContext& run);
   /// After a step of the measured window (not the one that opened it), once its duties are done.
   void end_measure_if_done(const RunContext& run);
+  /// A finished run whose window was lengthened on resume measures again (done -> measure); the
+  /// window's start stays, its end follows run.measure_strain.
+  void reopen_window() {
+    if (phase_ == Phase::Done) phase_ = Phase::Measure;
+  }
   /// Every stress sample (the detector's blocks, during the transient).
   void on_sample(const Sample& s) {
     if (phase_ == Phase::Steady) steady_.add(s.packing_fraction, s.stress_xy, s.stress_yy);

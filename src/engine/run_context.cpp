@@ -21,7 +21,10 @@ const char* phase_name(Phase p) {
 }
 
 RunContext::RunContext(const SceneConfig& config, const RunOptions& run_options)
-    : scene(resolve_scene(config)), options(run_options) {
+    : scene(resolve_scene(config)),
+      options(run_options),
+      window_layout_strain(scene.config.run.measure_strain),
+      window_loaded_strain(scene.config.run.measure_strain) {
   int n = options.threads > 0 ? options.threads : static_cast<int>(scene.config.run.threads);
   // Automatic: capped by OpenMP's own count, which is the cores' unless OMP_NUM_THREADS says less.
   if (n == 0) n = automatic_thread_count(scene.grain_count, omp_get_max_threads());

@@ -55,6 +55,13 @@ struct RunContext {
   int threads = 1;  ///< the team's size (omp_get_max_threads after the rule of run_driver.h)
   Simulation sim;
   std::mt19937_64 rng;
+  /// The window length the measured window was laid out with when it opened (run.measure_strain
+  /// then): its blocks' width, the MSD's lags, the snapshots' spacing. A window lengthened on
+  /// resume keeps it; the checkpoint stores it only when it differs from run.measure_strain.
+  double window_layout_strain;
+  /// While a checkpoint loads: the window length it was written with (its run.measure_strain),
+  /// to which the analyses rebuild their layout before reading their fields.
+  double window_loaded_strain;
 
   /// The engine's state and the generator's: every field a continuation needs beside the
   /// operations'.
@@ -114,6 +121,12 @@ void RunContext::visit(A& a) {
     std::ostringstream s;
     s << rng;
     rng_text = s.str();
+  }
+  if constexpr (A::kLoading) {
+    if (a.has_real("driver/window_layout_strain"))
+      a.real("driver/window_layout_strain", window_layout_strain);
+  } else if (window_layout_strain != scene.config.run.measure_strain) {
+    a.real("driver/window_layout_strain", window_layout_strain);
   }
   a.text("driver/rng", rng_text);
   if constexpr (A::kLoading) {

@@ -22,8 +22,10 @@
 #include <vector>
 
 #include "src/config/config_loader.h"
+#include "src/config/config_schema.h"
 #include "src/core/errors.h"
 #include "src/engine/analysis_operation.h"
+#include "src/engine/block_statistics.h"
 #include "src/engine/checkpoint_operation.h"
 #include "src/engine/output_recorder.h"
 #include "src/engine/phase_control.h"
@@ -37,6 +39,35 @@ namespace shearcell {
 namespace {
 
 std::atomic<int> g_stop_signal{0};
+
+std::string strain_text(double v) {
+  return config_schema::format_real(v, false);
+}
+
+/// A run resumed past the start of its window with run.measure_strain = `requested`: allowed when
+/// it keeps what was measured (no shorter than the checkpointed window) and ends on a block of
+/// the laid-out width. Throws InputError naming the key, the value and what is allowed.
+void check_lengthening(double layout_strain, double checkpointed_strain, double requested) {
+  const double width = layout_strain / static_cast<double>(measure_block_count(layout_strain));
+  const auto next = [&](int k) {
+    const auto blocks = extended_block_count(layout_strain, checkpointed_strain);
+    return strain_text(static_cast<double>(blocks.value_or(0) + k) * width);
+  };
+  const std::string allowed = "allowed: " + strain_text(checkpointed_strain) +
+                              " (as checkpointed) or longer, in whole blocks of " +
+                              strain_text(width) + " strain (" + next(1) + ", " + next(2) +
+                              ", ...)";
+  if (requested < checkpointed_strain)
+    throw InputError("--resume: run.measure_strain = " + strain_text(requested) +
+                     " is shorter than the checkpointed run's measured window (" +
+                     strain_text(checkpointed_strain) +
+                     "), which has begun: what was measured stays; " + allowed);
+  if (!extended_block_count(layout_strain, requested))
+    throw InputError("--resume: run.measure_strain = " + strain_text(requested) +
+                     " does not end on a block of the measured window, whose blocks are " +
+                     strain_text(width) + " strain wide (run.measure_strain = " +
+                     strain_text(layout_strain) + " when it opened); " + allowed);
+}
 extern "C" void handle_stop_signal(int sig) {
   g_stop_signal.store(sig);
 }
@@ -93,21 +124,41 @@ void RunDriver::visit(A& a) {
 void RunDriver::start() {
   OutputRecorder::check_directory(run_.options);
   if (run_.options.resume) {
+    Phase checkpointed = Phase::Prepare;
     bool window_changed = false;
-    checkpoint_.load([&](LoadingArchive& a, const std::optional<std::string>& window_change) {
-      if (window_change && PhaseControl::checkpointed_phase(a) >= Phase::Measure)
-        throw InputError("--resume: " + *window_change +
-                         ", but the checkpointed run is past the start of its measured window, "
-                         "whose blocks, MSD lags and snapshot strains that key laid out: start a "
-                         "new run with it, or resume with the checkpointed value");
-      window_changed = window_change.has_value();
+    checkpoint_.load([&](LoadingArchive& a, const ResumeChanges& changes) {
+      checkpointed = PhaseControl::checkpointed_phase(a);
+      if (changes.before_window_change && checkpointed >= Phase::Measure)
+        throw InputError("--resume: " + *changes.before_window_change +
+                         ", but the checkpointed run is past the start of its measured window: "
+                         "start a new run with it, or resume with the checkpointed value");
+      window_changed = changes.measure_strain_changed || changes.before_window_change;
+      // The window as the checkpoint has it; its layout unless the checkpoint stores another.
+      run_.window_loaded_strain = changes.checkpointed_measure_strain;
+      run_.window_layout_strain = changes.checkpointed_measure_strain;
       run_.prepare_load();
       visit(a);
     });
     run_.check_loaded(checkpoint_.path().string());
-    // The window's blocks, laid out from its new length (empty before the window).
-    if (window_changed) summary_ = SummaryWriter(run_);
+    const bool lengthened = window_changed && checkpointed >= Phase::Measure;
+    if (lengthened) {
+      check_lengthening(run_.window_layout_strain, run_.window_loaded_strain,
+                        run_.scene.config.run.measure_strain);
+    } else {
+      // Before the window its blocks, lags and snapshots are laid out from the new length.
+      run_.window_layout_strain = run_.scene.config.run.measure_strain;
+      if (window_changed) summary_ = SummaryWriter(run_);
+    }
     recorder_.resume_output(checkpoint_.config_text());
+    if (lengthened) {
+      // A window lengthened past its old end (or before it): the blocks, analyses and frames
+      // run on; what the loaded state is already due (a frame or snapshot at the old end) is
+      // taken from it, as the step that reached that strain would have.
+      phases_.reopen_window();
+      summary_.extend(run_);
+      recorder_.after_step(run_, phases_.measure_start_strain());
+      analyses_.extend(run_);
+    }
   } else {
     phases_.start_prepare(run_);
     recorder_.create_files(run_, checkpoint_.config_text());

@@ -68,12 +68,16 @@ void target_warnings(const io::SummaryJson& s, const SceneConfig& c, TargetToler
 
 void msd_warnings(const io::SummaryJson& s, const SceneConfig& c, std::vector<std::string>& out) {
   if (!c.analysis.msd || !s.contains("diffusivity")) return;
-  const double fit_until = c.run.measure_strain / 5.0;
+  // The fit range is laid out with the window: a window lengthened on resume keeps it.
+  const double layout = s.contains("measure_layout_strain") ? s.number("measure_layout_strain")
+                                                            : c.run.measure_strain;
+  const double fit_until = layout / 5.0;
   const std::string fit_range =
       "the fit of MSD = 2 D t + c needs t gamma_dot from analysis.fit_from = " +
       shown(c.analysis.fit_from) +
-      " to a fifth of the window (run.measure_strain = " + shown(c.run.measure_strain) + " gives " +
-      shown(fit_until) + ")";
+      " to a fifth of the window (run.measure_strain = " + shown(layout) +
+      (layout != c.run.measure_strain ? " when it opened" : "") + " gives " + shown(fit_until) +
+      ")";
   if (!std::isfinite(s.number("diffusivity"))) {
     if (fit_until <= c.analysis.fit_from)
       out.push_back("diffusivity is null: " + fit_range + "; raise run.measure_strain above " +

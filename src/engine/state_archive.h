@@ -60,6 +60,8 @@ class LoadingArchive {
       v[k] = static_cast<typename Vector::value_type>(stored[k]);
   }
   void text(const std::string& name, std::string& v) { v = find(data_.texts, name); }
+  /// Whether a real field is stored (for fields written only in some states).
+  bool has_real(const std::string& name) const { return data_.reals.contains(name); }
   /// The names of the stored integer fields that start with `prefix`, for fields whose names the
   /// loading side cannot list itself (ascending).
   std::vector<std::string> integer_names(const std::string& prefix) const {

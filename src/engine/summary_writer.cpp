@@ -9,18 +9,26 @@
 namespace shearcell {
 
 SummaryWriter::SummaryWriter(const RunContext& run) {
-  const std::int64_t blocks = measure_block_count(run.scene.config.run.measure_strain);
+  const std::int64_t blocks = measure_block_count(run.window_layout_strain);
   for (auto* b : measure_blocks()) *b = BlockAccumulator(static_cast<std::size_t>(blocks));
+}
+
+void SummaryWriter::extend(const RunContext& run) {
+  const auto blocks =
+      extended_block_count(run.window_layout_strain, run.scene.config.run.measure_strain);
+  if (blocks)
+    for (auto* b : measure_blocks()) b->extend(static_cast<std::size_t>(*blocks));
 }
 
 void SummaryWriter::on_sample(const Sample& s, const RunContext& run, const PhaseControl& phases) {
   if (phases.phase() != Phase::Measure) return;
   measure_sums_.add(s);
-  const double progress =
-      (s.strain - phases.measure_start_strain()) / run.scene.config.run.measure_strain;
-  const auto blocks = block_stress_yy_.blocks();
-  const std::size_t b =
-      static_cast<std::size_t>(std::clamp(progress, 0.0, 1.0) * static_cast<double>(blocks));
+  // Blocks of the laid-out width: progress through the window as laid out, times its blocks; a
+  // lengthened window's later blocks continue the count (limit > 1).
+  const double progress = (s.strain - phases.measure_start_strain()) / run.window_layout_strain;
+  const auto laid_out = static_cast<double>(measure_block_count(run.window_layout_strain));
+  const double limit = static_cast<double>(block_stress_yy_.blocks()) / laid_out;
+  const std::size_t b = static_cast<std::size_t>(std::clamp(progress, 0.0, limit) * laid_out);
   block_stress_xy_.add(b, s.stress_xy);
   block_stress_yy_.add(b, s.stress_yy);
   block_packing_.add(b, s.packing_fraction);
@@ -58,6 +66,10 @@ void SummaryWriter::write_statistics(io::SummaryJson& j, const RunContext& run) 
   j.set("cell_height",
         measure_sums_.count > 0 ? measure_sums_.height / measure_sums_.count : run.sim.box.height);
   j.set("cell_length", run.sim.box.length);
+  j.set("measure_layout_strain", run.window_layout_strain);
+  j.set("measure_blocks", static_cast<std::int64_t>(block_stress_yy_.blocks()));
+  j.set("measure_block_strain", run.window_layout_strain / static_cast<double>(measure_block_count(
+                                                               run.window_layout_strain)));
 }
 
 io::SummaryJson SummaryWriter::write(const RunContext& run, const PhaseControl& phases,

@@ -1,7 +1,8 @@
 #pragma once
 // summary.json: the measured window's statistics, gathered from its stress samples (block
 // statistics: the window is cut into 5..25 equal strain blocks and standard errors are the spread
-// of block means), written once, when the run is done, with the analyses' results.
+// of block means; a window lengthened on resume appends blocks of the same width), written when
+// the run is done, with the analyses' results.
 #include <vector>
 
 #include "src/engine/analysis_operation.h"
@@ -18,6 +19,9 @@ class SummaryWriter {
   explicit SummaryWriter(const RunContext& run);
   /// When it writes: once the phases are done.
   static bool due(const PhaseControl& phases) { return phases.done(); }
+  /// A window lengthened on resume (RunContext::window_layout_strain): blocks of the laid-out
+  /// width appended up to run.measure_strain (a whole number of them: checked before).
+  void extend(const RunContext& run);
   /// Every stress sample: into the measured window's sums and blocks.
   void on_sample(const Sample& s, const RunContext& run, const PhaseControl& phases);
   /// Writes summary.json (and, through the analyses, /analysis in run.h5), its `warnings`
