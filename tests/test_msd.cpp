@@ -284,6 +284,78 @@ TEST(Msd, AccumulatorSaveLoadMidStreamIsBitIdentical) {
   }
 }
 
+TEST(Msd, LengthenedWindowPairsTheLongerWindowsOriginsWheneverItWasLengthened) {
+  // A window of 300 intervals lengthened to 600, with 640 samples: the same lags, origins every
+  // stride up to the new end, ten time blocks. Lengthening before the first sample, mid-stream or
+  // after the old end's sample M (the last a finished run takes) gives one result.
+  const Trajectories t = random_walk(600, 640, 0.2, 0.05, 0.01, 19);
+  for (const std::int64_t max_origins : {std::int64_t{40}, std::int64_t{1000}}) {
+    MsdOptions options{.sample_interval = 0.05, .window_length = 15.0, .shear_rate = 0.2};
+    options.max_origins = max_origins;
+    options.fit_from = 0.1;  // t > 0.5 t_i, inside a block of 3 t_i
+    const MsdResult laid_out = feed(t, options).result();
+    std::vector<MsdResult> lengthened;
+    for (const std::size_t at :
+         {std::size_t{0}, std::size_t{137}, std::size_t{300}, std::size_t{301}}) {
+      MsdAccumulator msd(t.grains, options);
+      for (std::size_t n = 0; n < t.samples; ++n) {
+        if (n == at) msd.extend_window(2.0);
+        msd.add_sample(static_cast<double>(n) * options.sample_interval, t.sample(n));
+      }
+      EXPECT_EQ(msd.extended_samples(), 600);
+      lengthened.push_back(msd.result());
+    }
+    for (std::size_t k = 1; k < lengthened.size(); ++k)
+      expect_identical(lengthened.front(), lengthened[k]);
+    const MsdResult& r = lengthened.front();
+    ASSERT_EQ(r.lag_time.size(), laid_out.lag_time.size()) << "the lags stay as laid out";
+    EXPECT_EQ(r.lag_time.back(), laid_out.lag_time.back());
+    EXPECT_EQ(r.fit_until_time, laid_out.fit_until_time) << "and so does the fit range";
+    EXPECT_EQ(r.block_diffusivity.size(), 10u) << "five blocks of the laid-out width, twice";
+    EXPECT_TRUE(std::isfinite(r.diffusivity_err));
+
+    MsdAccumulator probe(t.grains, options);
+    probe.extend_window(2.0);
+    const std::int64_t origins = (600 - 1) / probe.origin_stride() + 1;
+    std::vector<double> reference;
+    std::vector<std::int64_t> reference_count;
+    MsdAccumulator::direct_msd(t.dy, t.grains, probe.lag_samples(), probe.origin_stride(), origins,
+                               reference, reference_count);
+    for (std::size_t k = 0; k < r.msd.size(); ++k) {
+      EXPECT_EQ(r.count[k], reference_count[k]) << "lag " << k;
+      EXPECT_GT(r.count[k], laid_out.count[k]) << "more origins at every lag, lag " << k;
+      EXPECT_NEAR(r.msd[k], reference[k], 1e-12 * reference[k]) << "lag " << k;
+    }
+  }
+}
+
+TEST(Msd, LengthenedAccumulatorSaveLoadIsBitIdentical) {
+  const Trajectories t = random_walk(300, 500, 0.3, 0.1, 0.02, 23);
+  MsdOptions options{.sample_interval = 0.1, .window_length = 20.0, .shear_rate = 2.0};
+  options.max_origins = 50;  // a ring of 50 origins, reused past sample 200
+  MsdAccumulator straight(t.grains, options);
+  straight.extend_window(2.5);
+  for (std::size_t n = 0; n < t.samples; ++n) straight.add_sample(n * 0.1, t.sample(n));
+  for (const std::size_t stop : {std::size_t{150}, std::size_t{333}}) {
+    MsdAccumulator first(t.grains, options);
+    first.extend_window(2.5);
+    for (std::size_t n = 0; n < stop; ++n) first.add_sample(n * 0.1, t.sample(n));
+    io::CheckpointData data;
+    SavingArchive saving(data);
+    first.visit(saving, "analysis/msd/");
+    MsdAccumulator resumed(t.grains, options);
+    LoadingArchive loading(data, "checkpoint.h5");
+    EXPECT_THROW(resumed.visit(loading, "analysis/msd/"), std::invalid_argument)
+        << "a lengthened layout loads only into an accumulator lengthened alike";
+    MsdAccumulator alike(t.grains, options);
+    alike.extend_window(2.5);
+    alike.visit(loading, "analysis/msd/");
+    for (std::size_t n = stop; n < t.samples; ++n) alike.add_sample(n * 0.1, t.sample(n));
+    expect_identical(straight.result(), alike.result());
+  }
+  EXPECT_THROW(straight.extend_window(0.5), std::invalid_argument);
+}
+
 TEST(Msd, AccumulatorRejectsMisuse) {
   MsdOptions options{.sample_interval = 0.1, .window_length = 10.0, .shear_rate = 1.0};
   MsdAccumulator msd(4, options);

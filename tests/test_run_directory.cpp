@@ -1,6 +1,6 @@
 // A run directory over its life (INTERFACE.md, "Run directories"): nothing finished is
 // overwritten, a run stopped before its first checkpoint is taken over by a fresh one, --resume
-// reads the directory's own config.toml, a transient still running may lengthen the window,
+// reads the directory's own config.toml, a transient still running may change the window's length,
 // `analyze` writes beside the run's results, and `info` on a checkpoint leads with where it stands.
 #include <gtest/gtest.h>
 
@@ -84,11 +84,12 @@ TEST_F(RunDirectory, ResumeReadsTheDirectorysConfigAndMayLengthenAWindowNotYetBe
   const auto reference = io::SummaryJson::read(dir_ / "straight" / "summary.json");
   for (const char* key : {"effective_friction", "packing_fraction", "diffusivity", "vortex_size"})
     EXPECT_EQ(std::get<double>(*summary.find(key)), std::get<double>(*reference.find(key))) << key;
-  // Once the window has begun (here: done), its length is fixed.
+  // Once the window has begun (here: done), it grows only by whole blocks of the width it was
+  // laid out with, 0.8 / 5 (test_window_lengthening.cpp): 1.2 is not one.
   r = resume("--set run.measure_strain=1.2");
   EXPECT_EQ(r.status, 2) << r.err;
   EXPECT_NE(r.err.find("run.measure_strain"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("measured window"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("blocks of 0.16 strain"), std::string::npos) << r.err;
   // And a key that changes the scene is refused at any time, naming the keys that may change.
   r = resume("--set contact.friction=0.3");
   EXPECT_EQ(r.status, 2) << r.err;
