@@ -1,8 +1,8 @@
 // A measured window lengthened on --resume (INTERFACE.md, "--resume"): the snapshot plan and the
 // block counts of a lengthened window, then end to end on the tiny scene: a finished run resumed
 // with twice its run.measure_strain finishes a window twice as long, with the blocks, MSD origins,
-// snapshots and frames documented; lengthening mid-window gives the same run bit for bit; what is
-// refused exits 2 and leaves the directory as it was.
+// snapshots and frames documented; lengthening mid-window, or with an interruption after, gives
+// the same run bit for bit; what is refused exits 2 and leaves the directory as it was.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -193,7 +193,7 @@ TEST_F(LengthenedRun, AFinishedRunResumedWithTwiceItsWindowMeasuresTwiceAsLong) 
   EXPECT_NE(info.out.find("of 1.2 strains measured"), std::string::npos) << info.out;
 }
 
-TEST_F(LengthenedRun, LengtheningMidWindowGivesTheSameRunAsLengtheningAfterItsEnd) {
+TEST_F(LengthenedRun, LengtheningMidWindowOrAfterItsEndOrWithAnInterruptionGivesOneRun) {
   ASSERT_EQ(run("after").status, 0);
   const auto window_start =
       read<std::int64_t>(dir_ / "after" / "checkpoint.h5", "integers/driver/measure_start_step");
@@ -203,17 +203,27 @@ TEST_F(LengthenedRun, LengtheningMidWindowGivesTheSameRunAsLengtheningAfterItsEn
   ASSERT_EQ(run("middle", "--stop-after-steps " + std::to_string(middle)).status, 0);
   ASSERT_EQ(resume("middle", "--set run.measure_strain=1.2").status, 0);
 
-  expect_same_figures(io::SummaryJson::read(dir_ / "after" / "summary.json"),
-                      io::SummaryJson::read(dir_ / "middle" / "summary.json"));
+  // And a lengthened run interrupted and resumed as it is continues bit for bit.
+  ASSERT_EQ(run("interrupted").status, 0);
+  ASSERT_EQ(resume("interrupted", "--set run.measure_strain=1.2 --stop-after-steps 2000").status,
+            0);
+  ASSERT_EQ(resume("interrupted", "").status, 0);
+
+  const auto after = io::SummaryJson::read(dir_ / "after" / "summary.json");
+  expect_same_figures(after, io::SummaryJson::read(dir_ / "middle" / "summary.json"));
+  expect_same_figures(after, io::SummaryJson::read(dir_ / "interrupted" / "summary.json"));
   for (const char* path :
        {"particles/grains/position/value", "particles/grains/velocity/value",
         "observables/stress/value", "observables/frame_displacement_y/value", "analysis/msd/value",
         "analysis/pair_correlation/g", "analysis/vortices/labels"})
-    EXPECT_EQ(read<double>(dir_ / "after" / "run.h5", path),
-              read<double>(dir_ / "middle" / "run.h5", path))
-        << path;
-  EXPECT_EQ(read<std::int64_t>(dir_ / "after" / "run.h5", "analysis/vortices/label_steps"),
-            read<std::int64_t>(dir_ / "middle" / "run.h5", "analysis/vortices/label_steps"));
+    for (const char* other : {"middle", "interrupted"})
+      EXPECT_TRUE(read<double>(dir_ / "after" / "run.h5", path) ==
+                  read<double>(dir_ / other / "run.h5", path))
+          << path << " of " << other;
+  for (const char* other : {"middle", "interrupted"})
+    EXPECT_EQ(read<std::int64_t>(dir_ / "after" / "run.h5", "analysis/vortices/label_steps"),
+              read<std::int64_t>(dir_ / other / "run.h5", "analysis/vortices/label_steps"))
+        << other;
 }
 
 TEST_F(LengthenedRun, RefusedLengthsLeaveTheDirectoryAsItWas) {

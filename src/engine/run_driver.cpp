@@ -43,6 +43,12 @@ std::atomic<int> g_stop_signal{0};
 std::string strain_text(double v) {
   return config_schema::format_real(v, false);
 }
+/// A strain computed here (not typed by the user), to ten digits.
+std::string rounded_strain_text(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.10g", v);
+  return text;
+}
 
 /// A run resumed past the start of its window with run.measure_strain = `requested`: allowed when
 /// it keeps what was measured (no shorter than the checkpointed window) and ends on a block of
@@ -51,11 +57,11 @@ void check_lengthening(double layout_strain, double checkpointed_strain, double 
   const double width = layout_strain / static_cast<double>(measure_block_count(layout_strain));
   const auto next = [&](int k) {
     const auto blocks = extended_block_count(layout_strain, checkpointed_strain);
-    return strain_text(static_cast<double>(blocks.value_or(0) + k) * width);
+    return rounded_strain_text(static_cast<double>(blocks.value_or(0) + k) * width);
   };
   const std::string allowed = "allowed: " + strain_text(checkpointed_strain) +
                               " (as checkpointed) or longer, in whole blocks of " +
-                              strain_text(width) + " strain (" + next(1) + ", " + next(2) +
+                              rounded_strain_text(width) + " strain (" + next(1) + ", " + next(2) +
                               ", ...)";
   if (requested < checkpointed_strain)
     throw InputError("--resume: run.measure_strain = " + strain_text(requested) +
@@ -65,7 +71,7 @@ void check_lengthening(double layout_strain, double checkpointed_strain, double 
   if (!extended_block_count(layout_strain, requested))
     throw InputError("--resume: run.measure_strain = " + strain_text(requested) +
                      " does not end on a block of the measured window, whose blocks are " +
-                     strain_text(width) + " strain wide (run.measure_strain = " +
+                     rounded_strain_text(width) + " strain wide (run.measure_strain = " +
                      strain_text(layout_strain) + " when it opened); " + allowed);
 }
 extern "C" void handle_stop_signal(int sig) {
@@ -144,7 +150,7 @@ void RunDriver::start() {
     if (lengthened) {
       check_lengthening(run_.window_layout_strain, run_.window_loaded_strain,
                         run_.scene.config.run.measure_strain);
-    } else {
+    } else if (checkpointed < Phase::Measure) {
       // Before the window its blocks, lags and snapshots are laid out from the new length.
       run_.window_layout_strain = run_.scene.config.run.measure_strain;
       if (window_changed) summary_ = SummaryWriter(run_);
