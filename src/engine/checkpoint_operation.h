@@ -2,7 +2,8 @@
 // checkpoint.h5, written every `output.checkpoint_minutes` wall-clock minutes (checked where the
 // driver checks the wall clock), when the run stops early and at the end; and loaded on --resume,
 // after the checkpointed config is found to be the same scene (kResumeFreeKeys and, before the
-// measured window, kResumeBeforeWindowKeys may change).
+// measured window, kResumeBeforeWindowKeys may change; after its start kResumeLengthenKey may
+// grow, as the run driver allows).
 // What goes into it is each operation's visit(archive) (state_archive.h); this one adds the config.
 #include <filesystem>
 #include <functional>
