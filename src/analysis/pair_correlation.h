@@ -96,7 +96,7 @@ class PairCorrelationAccumulator {
 
   /// More snapshot blocks after the last, for a lengthened window: snapshot k then falls in block
   /// min(blocks - 1, k B / expected_snapshots) with B the laid-out count, so the blocks keep their
-  /// width in snapshots. Existing counts stay; fewer blocks than now changes nothing.
+  /// width in snapshots. Existing counts stay; no more blocks than it has changes nothing.
   void extend_blocks(std::int64_t blocks);
 
   /// l = (sum_b (r_b + d) g_b + d self_g) / (sum_b g_b + self_g), d = 1; pass self_g = 0 to leave

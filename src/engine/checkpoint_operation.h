@@ -63,7 +63,7 @@ class CheckpointOperation {
   void write(const std::function<void(SavingArchive&)>& visit_all);
   /// Reads checkpoint.h5, checks that it is this scene's (only kResumeFreeKeys and
   /// kResumeBeforeWindowKeys may differ), and loads it through `visit_all`, which is told what
-  /// changes (to refuse what the checkpointed phase no longer allows).
+  /// changes (to refuse what the checkpointed phase does not allow).
   void load(const std::function<void(LoadingArchive&, const ResumeChanges&)>& visit_all);
 
   const Trigger& trigger() const { return trigger_; }
