@@ -305,6 +305,17 @@ TEST(Msd, LengthenedWindowPairsTheLongerWindowsOriginsWheneverItWasLengthened) {
       EXPECT_EQ(msd.extended_samples(), 600);
       lengthened.push_back(msd.result());
     }
+    // Lengthened in two steps, 1.3 (6.5 blocks: 6 whole) and after its end 2: the same again.
+    MsdAccumulator twice(t.grains, options);
+    twice.extend_window(1.3);
+    for (std::size_t n = 0; n < t.samples; ++n) {
+      if (n == 391) {
+        EXPECT_EQ(twice.result().block_diffusivity.size(), 6u) << "whole blocks only";
+        twice.extend_window(2.0);
+      }
+      twice.add_sample(static_cast<double>(n) * options.sample_interval, t.sample(n));
+    }
+    lengthened.push_back(twice.result());
     for (std::size_t k = 1; k < lengthened.size(); ++k)
       expect_identical(lengthened.front(), lengthened[k]);
     const MsdResult& r = lengthened.front();

@@ -95,9 +95,11 @@ void MsdAccumulator::extend_window(double factor) {
   if (samples <= extended_samples_) return;
   extended_samples_ = samples;
   origin_limit_ = (extended_samples_ - 1) / origin_stride_ + 1;
-  // Blocks of the laid-out pattern, as many as end inside the lengthened window.
+  // Blocks of the laid-out pattern, as many as start inside the lengthened window: one that ends
+  // past it gathers its pairs for a later lengthening but enters no error until it is whole.
   const auto laid_out = static_cast<std::int64_t>(options_.blocks);
-  const std::int64_t blocks = extended_samples_ * laid_out / window_samples_;
+  const std::int64_t blocks =
+      (extended_samples_ * laid_out + window_samples_ - 1) / window_samples_;
   for (auto b = static_cast<std::int64_t>(block_start_.size()); b < blocks; ++b) {
     block_start_.push_back(b * window_samples_ / laid_out);
     block_end_.push_back((b + 1) * window_samples_ / laid_out);
@@ -244,6 +246,7 @@ MsdResult MsdAccumulator::result() const {
   std::vector<double> block_time, block_msd;
   bool all_blocks_fitted = true;
   for (std::size_t b = 0; b < block_start_.size(); ++b) {
+    if (block_end_[b] > extended_samples_) break;  // not whole yet (a lengthened window)
     block_time.clear();
     block_msd.clear();
     for (std::size_t k = 0; k < lags; ++k) {

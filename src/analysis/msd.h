@@ -40,8 +40,10 @@
 //   same. The ring takes every s-th sample past the window's end too, without pairing it, so a
 //   window lengthened after its end pairs the same origins as one lengthened before it (pairs
 //   completed by samples past M before the lengthening are lost: a finished run takes none); time
-//   blocks [floor(b M / B), floor((b + 1) M / B)] continue for b = B .. floor(M' B / M) - 1. More
-//   origins and more blocks: the same D with a smaller error.
+//   blocks [floor(b M / B), floor((b + 1) M / B)] continue for every b that starts below M', and
+//   those that end by M' (b < floor(M' B / M)) enter the error, so a window lengthened in two
+//   steps has the blocks of one lengthened in one. More origins and blocks: the same estimator of
+//   D, averaged over more of them.
 // - Crossover: the log-log slope between consecutive lags, placed at their geometric mean time;
 //   the first place where it falls from >= 1.5 to < 1.5, interpolated linearly in log t; the MSD
 //   there is interpolated linearly in log-log between the bracketing lags. NaN when never crossed.
