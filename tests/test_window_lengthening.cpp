@@ -1,8 +1,8 @@
 // A measured window lengthened on --resume (INTERFACE.md, "--resume"): the snapshot plan and the
 // block counts of a lengthened window, then end to end on the tiny scene: a finished run resumed
 // with twice its run.measure_strain finishes a window twice as long, with the blocks, MSD origins,
-// snapshots and frames documented; lengthening mid-window, or with an interruption after, gives
-// the same run bit for bit; what is refused exits 2 and leaves the directory as it was.
+// snapshots and frames documented; lengthening mid-window, in two steps or with an interruption
+// gives the same run bit for bit; what is refused exits 2 and leaves the directory as it was.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -193,7 +193,7 @@ TEST_F(LengthenedRun, AFinishedRunResumedWithTwiceItsWindowMeasuresTwiceAsLong) 
   EXPECT_NE(info.out.find("of 1.2 strains measured"), std::string::npos) << info.out;
 }
 
-TEST_F(LengthenedRun, LengtheningMidWindowOrAfterItsEndOrWithAnInterruptionGivesOneRun) {
+TEST_F(LengthenedRun, LengtheningMidWindowAfterItsEndInTwoStepsOrInterruptedGivesOneRun) {
   ASSERT_EQ(run("after").status, 0);
   const auto window_start =
       read<std::int64_t>(dir_ / "after" / "checkpoint.h5", "integers/driver/measure_start_step");
@@ -209,18 +209,25 @@ TEST_F(LengthenedRun, LengtheningMidWindowOrAfterItsEndOrWithAnInterruptionGives
             0);
   ASSERT_EQ(resume("interrupted", "").status, 0);
 
+  // And so does one lengthened in two steps, 0.96 (8 blocks) first, each after the end.
+  ASSERT_EQ(run("twice").status, 0);
+  ASSERT_EQ(resume("twice", "--set run.measure_strain=0.96").status, 0);
+  ASSERT_EQ(resume("twice", "--set run.measure_strain=1.2").status, 0);
+
   const auto after = io::SummaryJson::read(dir_ / "after" / "summary.json");
-  expect_same_figures(after, io::SummaryJson::read(dir_ / "middle" / "summary.json"));
-  expect_same_figures(after, io::SummaryJson::read(dir_ / "interrupted" / "summary.json"));
+  for (const char* other : {"middle", "interrupted", "twice"}) {
+    SCOPED_TRACE(other);
+    expect_same_figures(after, io::SummaryJson::read(dir_ / other / "summary.json"));
+  }
   for (const char* path :
        {"particles/grains/position/value", "particles/grains/velocity/value",
         "observables/stress/value", "observables/frame_displacement_y/value", "analysis/msd/value",
         "analysis/pair_correlation/g", "analysis/vortices/labels"})
-    for (const char* other : {"middle", "interrupted"})
+    for (const char* other : {"middle", "interrupted", "twice"})
       EXPECT_TRUE(read<double>(dir_ / "after" / "run.h5", path) ==
                   read<double>(dir_ / other / "run.h5", path))
           << path << " of " << other;
-  for (const char* other : {"middle", "interrupted"})
+  for (const char* other : {"middle", "interrupted", "twice"})
     EXPECT_EQ(read<std::int64_t>(dir_ / "after" / "run.h5", "analysis/vortices/label_steps"),
               read<std::int64_t>(dir_ / other / "run.h5", "analysis/vortices/label_steps"))
         << other;
