@@ -189,7 +189,7 @@ void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::sp
   binning.cutoff_squared = half_side < last_edge ? half_side * half_side : last_edge * last_edge;
 
   const auto block = static_cast<std::size_t>(std::min<std::int64_t>(
-      options_.blocks - 1, snapshots_ * options_.blocks / options_.expected_snapshots));
+      block_count() - 1, snapshots_ * options_.blocks / options_.expected_snapshots));
   std::int64_t* block_all = block_all_.data() + block * bins_;
   std::int64_t* block_same = block_same_.data() + block * bins_;
 
@@ -485,16 +485,18 @@ std::vector<std::int64_t> PairCorrelationAccumulator::checkpoint_layout() const 
                                       near_bins_};
   // Counted far bins with the near bins in every snapshot need nothing more: their checkpoints
   // keep the six-entry layout and its arrays.
-  if (options_.far_pairs == FarPairs::Counted && options_.near_every == 1) return layout;
-  layout.push_back(options_.far_pairs == FarPairs::Homogeneous ? 1 : 0);
-  layout.push_back(options_.near_every);
+  if (options_.far_pairs != FarPairs::Counted || options_.near_every != 1) {
+    layout.push_back(options_.far_pairs == FarPairs::Homogeneous ? 1 : 0);
+    layout.push_back(options_.near_every);
+  }
+  if (block_count() != options_.blocks) layout.push_back(block_count());
   return layout;
 }
 
 void PairCorrelationAccumulator::check_checkpoint_layout(
     const std::vector<std::int64_t>& layout, const std::vector<double>& bin_width) const {
   std::vector<std::int64_t> expected = checkpoint_layout();
-  if (layout.size() < kLayoutSize) expected.resize(std::min(layout.size(), expected.size()));
+  if (layout.size() == kEverySnapshotLayoutSize) expected.resize(kEverySnapshotLayoutSize);
   if (layout != expected || bin_width.size() != 1 || bin_width[0] != options_.bin_width) {
     throw std::invalid_argument(
         "g(r) checkpoint: bins, blocks, snapshots, self_pairs, the reference interval, far pairs "
@@ -502,9 +504,22 @@ void PairCorrelationAccumulator::check_checkpoint_layout(
   }
 }
 
+void PairCorrelationAccumulator::extend_blocks(std::int64_t blocks) {
+  if (blocks <= block_count()) return;
+  const auto b = static_cast<std::size_t>(blocks);
+  block_snapshots_.resize(b, 0);
+  block_all_.resize(b * static_cast<std::size_t>(bins_), 0);
+  block_same_.resize(b * static_cast<std::size_t>(bins_), 0);
+  block_self_all_.resize(b, 0);
+  block_self_same_.resize(b, 0);
+  block_reference_snapshots_.resize(b, 0);
+  block_near_snapshots_.resize(b, 0);
+  block_homogeneous_.resize(b * static_cast<std::size_t>(bins_), 0.0);
+}
+
 void PairCorrelationAccumulator::restore_checkpoint_counters(
     const std::vector<std::int64_t>& snapshots) {
-  const auto blocks = static_cast<std::size_t>(options_.blocks);
+  const auto blocks = static_cast<std::size_t>(block_count());
   const std::size_t block_bins = blocks * static_cast<std::size_t>(bins_);
   if (snapshots.size() != 1 || block_snapshots_.size() != blocks ||
       block_all_.size() != block_bins || block_same_.size() != block_bins ||

@@ -26,9 +26,10 @@
 //   snapshot (every snapshot when the cell is too small for the cell list), and all(r) =
 //   counted(r) S_range / R for a range of S_range snapshots with R references in the window.
 // - g = same / all per bin, 0 for a bin with no pairs. l is NaN when sum g = 0 (no vortex seen).
-// - Standard error of l: snapshot k falls in block min(B - 1, k B / expected_snapshots) of B
-//   (10) contiguous blocks; l_b from each non-empty block's own g; SE = std(l_b, ddof = 1) /
-//   sqrt(#blocks used); NaN with fewer than two usable blocks.
+// - Standard error of l: snapshot k falls in block min(B' - 1, k B / expected_snapshots) of B'
+//   contiguous blocks (B' = B = 10 unless extend_blocks added more of the same width); l_b from
+//   each non-empty block's own g; SE = std(l_b, ddof = 1) / sqrt(#blocks used); NaN with fewer than
+//   two usable blocks.
 // - Cost: O(N) per snapshot with homogeneous far bins; O(N^2 / 2) pairs per reference snapshot
 //   with counted ones (OpenMP over rows i, per-thread histograms). Counts are integers and the
 //   homogeneous sums are added in snapshot order, so results are identical for every thread count.
@@ -108,6 +109,11 @@ class PairCorrelationAccumulator {
 
   PairCorrelationResult result() const;
 
+  /// More snapshot blocks after the last, for a lengthened window: snapshot k then falls in block
+  /// min(blocks - 1, k B / expected_snapshots) with B the laid-out count, so the blocks keep their
+  /// width in snapshots. Existing counts stay; no more blocks than it has changes nothing.
+  void extend_blocks(std::int64_t blocks);
+
   /// l = (sum_b (r_b + d) g_b + d self_g) / (sum_b g_b + self_g), d = 1; pass self_g = 0 to leave
   /// the self bin out. NaN when the denominator is 0. The default reading; result() applies the
   /// options' weight and distance.
@@ -150,7 +156,7 @@ class PairCorrelationAccumulator {
     }
     // Shorter layouts belong to runs whose far bins are counted and whose near bins are counted
     // in every snapshot: they have no homogeneous sums, and continue so.
-    if (layout.size() == kLayoutSize) {
+    if (layout.size() >= kLayoutSize) {
       archive.integers(prefix + "near_snapshots", block_near_snapshots_);
       archive.reals(prefix + "homogeneous_pairs", block_homogeneous_);
     } else {
@@ -180,12 +186,12 @@ class PairCorrelationAccumulator {
   void summarise(std::size_t first, std::size_t last, std::vector<double>& all,
                  std::vector<std::int64_t>& same, std::int64_t& self_all,
                  std::int64_t& self_same) const;
-  /// Bins, blocks, expected snapshots, self pairs, reference interval, near bins, then far pairs
+  /// Bins, blocks, expected snapshots, self pairs, reference interval, near bins; then far pairs
   /// (0 counted, 1 homogeneous) and near interval unless the far bins are counted and the near
-  /// bins counted in every snapshot (six entries); four entries: all pairs in every snapshot.
+  /// bins counted in every snapshot; then the block count when extend_blocks added any. Four
+  /// entries: all pairs in every snapshot; six or seven: counted far bins, near bins every time.
   std::vector<std::int64_t> checkpoint_layout() const;
   static constexpr std::size_t kEverySnapshotLayoutSize = 4;
-  static constexpr std::size_t kCountedFarLayoutSize = 6;
   static constexpr std::size_t kLayoutSize = 8;
   void count_far_pairs_and_near_pairs_every_snapshot() {
     options_.far_pairs = FarPairs::Counted;
@@ -201,6 +207,9 @@ class PairCorrelationAccumulator {
   void restore_checkpoint_counters(const std::vector<std::int64_t>& snapshots);
   double size_of(const std::vector<double>& all, const std::vector<std::int64_t>& same,
                  std::int64_t self_all, std::int64_t self_same) const;
+
+  /// Snapshot blocks: options_.blocks, or more after extend_blocks.
+  std::int64_t block_count() const { return static_cast<std::int64_t>(block_snapshots_.size()); }
 
   PairCorrelationOptions options_;
   std::int32_t bins_;
