@@ -1,7 +1,9 @@
 // Google Benchmark suite of the engine's kernels on the LAMMPS reference scene (bench_scene.h):
 // the pair pass (frictional / frictionless, double / mixed), the neighbour build, the re-sort, the
 // grain pass (integrate) and the full step, at N = 400, 1,600, 14,641 and 58,000 (where the state
-// no longer fits in L2: the flat-cost target), each on 1 and 2 OpenMP threads. Counters:
+// no longer fits in L2: the flat-cost target; the full step at 3,200 too), each on 1 and 2 OpenMP
+// threads, held in one region for the whole measurement as the run driver holds them for its
+// steps (ThreadTeam::hold). Counters:
 // particle_steps/s (grains processed per second of the measured kernel: for a step kernel this is
 // the figure LAMMPS prints as timesteps/s x N), contacts/s and pairs/s.
 //
@@ -53,18 +55,21 @@ PairSums pair_pass(Simulation& sim, PassScratch& scratch) {
 // Args: {N, threads}.
 template <class Law, class Real, bool kSample = false>
 void BM_PairForces(benchmark::State& state) {
-  omp_set_num_threads(static_cast<int>(state.range(1)));
+  const int threads = static_cast<int>(state.range(1));
+  omp_set_num_threads(threads);
   const bool friction = Law::kFriction;
   const Precision precision = std::is_same_v<Real, float> ? Precision::Mixed : Precision::Double;
   Simulation sim = packing(state.range(0), friction, precision);
   sim.sync_velocity_estimates();  // the packing's last step left them in the grain view
   sim.recompute_forces();         // writes the grain view
   PassScratch scratch;
-  for (auto _ : state) {
-    PairSums s = pair_pass<Law, Real, kSample>(sim, scratch);
-    benchmark::DoNotOptimize(s);
-    benchmark::ClobberMemory();
-  }
+  ThreadTeam::shared().hold(threads, [&] {
+    for (auto _ : state) {
+      PairSums s = pair_pass<Law, Real, kSample>(sim, scratch);
+      benchmark::DoNotOptimize(s);
+      benchmark::ClobberMemory();
+    }
+  });
   set_counters(state, sim, static_cast<double>(sim.grains.size()));
 }
 
@@ -88,30 +93,36 @@ void BM_Integrate(benchmark::State& state) {
   std::int64_t calls = 0;
   double max_u2 = 0;
   PassScratch scratch;
-  for (auto _ : state) {
-    if (++calls % 16 == 0) {
-      state.PauseTiming();
-      g = start.grains;  // same sizes: the arrays keep their addresses
-      l.near_fx = start.list.near_fx;
-      l.near_fy = start.list.near_fy;
-      l.near_ft = start.list.near_ft;
-      state.ResumeTiming();
+  ThreadTeam::shared().hold(threads, [&] {
+    for (auto _ : state) {
+      if (++calls % 16 == 0) {
+        state.PauseTiming();
+        g = start.grains;  // same sizes: the arrays keep their addresses
+        l.near_fx = start.list.near_fx;
+        l.near_fy = start.list.near_fy;
+        l.near_ft = start.list.near_ft;
+        state.ResumeTiming();
+      }
+      max_u2 =
+          run_grain_pass_units<kFriction, false>(c, in, s, n, scratch).max_skin_displacement_sq;
+      benchmark::DoNotOptimize(max_u2);
     }
-    max_u2 = run_grain_pass_units<kFriction, false>(c, in, s, n, scratch).max_skin_displacement_sq;
-    benchmark::DoNotOptimize(max_u2);
-  }
+  });
   set_counters(state, sim, static_cast<double>(n));
 }
 
 // A list build without re-sorting (the common rebuild), and with it.
 template <bool kSort>
 void BM_NeighborBuild(benchmark::State& state) {
-  omp_set_num_threads(static_cast<int>(state.range(1)));
+  const int threads = static_cast<int>(state.range(1));
+  omp_set_num_threads(threads);
   Simulation sim = packing(state.range(0), true, Precision::Double);
-  for (auto _ : state) {
-    sim.list.build(sim.grains, sim.box, sim.parameters().law, kSort);
-    benchmark::DoNotOptimize(sim.list.pair_i.data());
-  }
+  ThreadTeam::shared().hold(threads, [&] {
+    for (auto _ : state) {
+      sim.list.build(sim.grains, sim.box, sim.parameters().law, kSort);
+      benchmark::DoNotOptimize(sim.list.pair_i.data());
+    }
+  });
   set_counters(state, sim, static_cast<double>(sim.grains.size()));
 }
 
@@ -119,10 +130,13 @@ void BM_NeighborBuild(benchmark::State& state) {
 // re-sorts it triggers), pair pass, stress samples every fourth step.
 template <bool kFriction, Precision kPrecision>
 void BM_FullStep(benchmark::State& state) {
-  omp_set_num_threads(static_cast<int>(state.range(1)));
+  const int threads = static_cast<int>(state.range(1));
+  omp_set_num_threads(threads);
   Simulation sim = packing(state.range(0), kFriction, kPrecision);
   const std::int64_t builds = sim.list.builds;
-  for (auto _ : state) sim.advance();
+  ThreadTeam::shared().hold(threads, [&] {
+    for (auto _ : state) sim.advance();
+  });
   set_counters(state, sim, static_cast<double>(sim.grains.size()));
   state.counters["steps_per_build"] =
       static_cast<double>(state.iterations()) /
@@ -166,18 +180,21 @@ void BM_FlatCost(benchmark::State& state) {
   state.counters["step_MB"] = bytes_per_grain * n / 1e6;
 }
 
-// What starting the threads on a pass costs, with an empty job: the step's ThreadTeam against an
-// OpenMP region of the same threads (the launch that thread_team.h explains avoiding).
+// What starting the threads on a pass costs, with an empty job: a job posted to the threads of a
+// hold (ThreadTeam::run inside ThreadTeam::hold) against an OpenMP region per job (the launch
+// that thread_team.h explains avoiding).
 void BM_LaunchTeam(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
   ThreadTeam& team = ThreadTeam::shared();
   std::atomic<int> ran{0};
-  for (auto _ : state) team.run(threads, [&](int) { ran.fetch_add(1, std::memory_order_relaxed); });
+  team.hold(threads, [&] {
+    for (auto _ : state)
+      team.run(threads, [&](int) { ran.fetch_add(1, std::memory_order_relaxed); });
+  });
   benchmark::DoNotOptimize(ran.load());
 }
 void BM_LaunchOpenMP(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
-  ThreadTeam::shared().park();  // its workers would take the cores from libgomp's
   std::atomic<int> ran{0};
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
@@ -198,7 +215,7 @@ void kernel_sizes(benchmark::internal::Benchmark* b) {
 
 void step_sizes(benchmark::internal::Benchmark* b) {
   for (std::int64_t threads : {1, 2})
-    for (std::int64_t n : {400, 1600, 14641, 58000}) b->Args({n, threads});
+    for (std::int64_t n : {400, 1600, 3200, 14641, 58000}) b->Args({n, threads});
   b->ArgNames({"N", "threads"});
   b->Unit(benchmark::kMicrosecond);
   b->UseRealTime();

@@ -92,20 +92,23 @@ SplitTimes run_split(const Simulation& base, int threads, std::size_t cut, int s
     }
     return static_cast<double>(back - launch);
   };
-  for (int k = 0; k < steps; ++k) {
-    const double gw = pass(0, out.grain_unit, [&](int, std::size_t u) {
-      integrate_grains<true, false>(control, grain_in, grain_state, u * kForceSegment,
-                                    std::min(n, (u + 1) * kForceSegment));
-    });
-    const double pw = pass(1, out.pair_unit, [&](int t, std::size_t u) {
-      compute_segment_forces<FrictionalLaw, double, false>(
-          sim.box, sim.parameters().law, sim.parameters().dt, pair_in, pair_out, l.row_start.data(),
-          n, u, u + 1, sums, scratch.ring(t));
-    });
-    if (k < 5) continue;  // first steps: the data move to their thread
-    grain_wall.push_back(gw);
-    pair_wall.push_back(pw);
-  }
+  // The passes on the threads of one hold, as the run driver's steps run them.
+  ThreadTeam::shared().hold(threads, [&] {
+    for (int k = 0; k < steps; ++k) {
+      const double gw = pass(0, out.grain_unit, [&](int, std::size_t u) {
+        integrate_grains<true, false>(control, grain_in, grain_state, u * kForceSegment,
+                                      std::min(n, (u + 1) * kForceSegment));
+      });
+      const double pw = pass(1, out.pair_unit, [&](int t, std::size_t u) {
+        compute_segment_forces<FrictionalLaw, double, false>(
+            sim.box, sim.parameters().law, sim.parameters().dt, pair_in, pair_out,
+            l.row_start.data(), n, u, u + 1, sums, scratch.ring(t));
+      });
+      if (k < 5) continue;  // first steps: the data move to their thread
+      grain_wall.push_back(gw);
+      pair_wall.push_back(pw);
+    }
+  });
   out.grain_wall = median(grain_wall);
   out.pair_wall = median(pair_wall);
   for (int p = 0; p < 2; ++p)

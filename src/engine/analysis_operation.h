@@ -18,6 +18,10 @@ class AnalysisOperation {
   static Trigger trigger() { return Trigger::periodic(1); }
   /// At the start of the measured window: the analyses the config asks for, if any.
   void start(const RunContext& run);
+  /// True when after_step has work at this step (OnlineAnalysis::parallel_work_due).
+  bool due(const RunContext& run) const {
+    return analysis_ != nullptr && analysis_->parallel_work_due(run.sim);
+  }
   void after_step(const RunContext& run);
   /// The analyses' summary keys and /analysis arrays (nothing when none ran).
   void report(io::SummaryJson& summary, io::H5mdWriter& writer);

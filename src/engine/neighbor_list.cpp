@@ -1,7 +1,5 @@
 #include "src/engine/neighbor_list.h"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -76,7 +74,7 @@ void NeighborList::sort_along_curve(Grains& grains) {
   permute_scratch_.resize(n);
   permute_id_scratch_.resize(n);
   ThreadTeam& team = ThreadTeam::shared();
-  const int threads = omp_get_max_threads();
+  const int threads = team.threads();
   for (AlignedVector<double>* a : arrays) {
     if (a->empty()) continue;
     team.run_split(threads, n, [&](int, std::size_t lo, std::size_t hi) {
@@ -92,7 +90,7 @@ void NeighborList::sort_along_curve(Grains& grains) {
 
 void NeighborList::search(const Grains& grains, const LeesEdwardsBox& box) {
   const std::size_t n = grains.size();
-  const int threads = omp_get_max_threads();
+  const int threads = ThreadTeam::shared().threads();
   if (thread_pairs_.size() < static_cast<std::size_t>(threads)) thread_pairs_.resize(threads);
   row_count_.assign(n + 1, 0);
   const double skin = skin_;
@@ -193,7 +191,8 @@ void NeighborList::carry_history(const Grains& grains, const ContactParameters& 
       }
     }
   };
-  ThreadTeam::shared().run_split(omp_get_max_threads(), n, carry_rows);
+  ThreadTeam& team = ThreadTeam::shared();
+  team.run_split(team.threads(), n, carry_rows);
   damping_ratio_ = law.damping_ratio;
   damping_stiffness_ = law.normal_stiffness;
 }
@@ -273,7 +272,8 @@ void NeighborList::set_contact_distances(const Grains& grains) {
     for (std::size_t p = first; p < last; ++p)
       contact_distance[p] = radius[pair_i[p]] + radius[pair_j[p]];
   };
-  ThreadTeam::shared().run_split(omp_get_max_threads(), pairs(), sum_radii);
+  ThreadTeam& team = ThreadTeam::shared();
+  team.run_split(team.threads(), pairs(), sum_radii);
 }
 
 void NeighborList::index_far(std::size_t n) {

@@ -5,7 +5,6 @@
 
 #include "src/engine/run_file_units.h"
 #include "src/engine/snapshot_schedule.h"
-#include "src/engine/thread_team.h"
 
 namespace shearcell {
 namespace {
@@ -125,13 +124,22 @@ void OnlineAnalysis::gather_by_id(const Simulation& sim) {
   gather_in_id_order(g, fvy_, vy_);
 }
 
+bool OnlineAnalysis::parallel_work_due(const Simulation& sim) const {
+  // The conditions of after_step's three parts, in its order.
+  if (msd_ && (sim.step - start_step_) % scene_.msd_steps == 0) return true;
+  if (tracks_ && sim.strain >= start_strain_ + static_cast<double>(next_track_frame_) *
+                                                   tracks_->tracker.options().interval)
+    return true;
+  return vortices_ && next_snapshot_ < static_cast<std::int64_t>(snapshot_strains_.size()) &&
+         sim.strain >= start_strain_ + snapshot_strains_[next_snapshot_];
+}
+
 void OnlineAnalysis::after_step(const Simulation& sim) {
   const std::int64_t since = sim.step - start_step_;
   if (msd_ && since % scene_.msd_steps == 0) {
     const Grains& g = sim.grains;
     gather_in_id_order(g, g.displacement_y, dy_);
     const double interval = msd_->options().sample_interval;
-    ThreadTeam::shared().park();  // the analyses run OpenMP regions (thread_team.h)
     msd_->add_sample(static_cast<double>(since / scene_.msd_steps) * interval, dy_);
   }
   bool gathered = false;
@@ -143,7 +151,6 @@ void OnlineAnalysis::after_step(const Simulation& sim) {
         gather_in_id_order(sim.grains, sim.grains.displacement_y, dy_);
       }
       gathered = true;
-      ThreadTeam::shared().park();
       tracks_->add(x_, y_, vx_, vy_, dy_, sim.box);
       ++next_track_frame_;
     }
@@ -155,7 +162,6 @@ void OnlineAnalysis::after_step(const Simulation& sim) {
          sim.strain >= start_strain_ + snapshot_strains_[next_snapshot_]) {
     if (!gathered) gather_by_id(sim);
     gathered = true;
-    ThreadTeam::shared().park();
     vortices_->add(x_, y_, vx_, vy_, sim.box, sim.step, snapshot_frames_[next_snapshot_]);
     ++next_snapshot_;
   }

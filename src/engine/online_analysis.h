@@ -77,7 +77,11 @@ class OnlineAnalysis {
   OnlineAnalysis(const Scene& scene, const Simulation& sim);
   /// At the start of the measured window.
   void start(const Simulation& sim);
-  /// After every step of the measured window.
+  /// True when after_step has work at this step of the measured window (an MSD sample, a track
+  /// frame, a snapshot); at other steps it does nothing. That work opens OpenMP regions, so the
+  /// run driver does it outside the step's hold of the threads (thread_team.h).
+  bool parallel_work_due(const Simulation& sim) const;
+  /// After a step of the measured window; does nothing unless parallel_work_due.
   void after_step(const Simulation& sim);
   void report(io::SummaryJson& summary, io::H5mdWriter& writer) const;
 

@@ -1,15 +1,15 @@
 #pragma once
-// The two passes of a step run over the step's thread team (thread_team.h; as many threads as
-// OpenMP is set to use): the pair pass by force segment and the grain pass by grain block, both
-// as work units shared out by WorkShares. The step (simulation.cpp), the benchmarks and the
-// kernel tests call these same functions.
+// The two passes of a step run over the step's thread team (thread_team.h: OpenMP's threads, held
+// in one region by the run driver, as many as the region has or OpenMP is set to use): the pair
+// pass by force segment and the grain pass by grain block, both as work units shared out by
+// WorkShares. The step (simulation.cpp), the benchmarks and the kernel tests call these same
+// functions.
 //
 // Every result is independent of the thread count and of which thread ran which unit: the pair
 // forces and the per-grain sums have one writer and a fixed order (segment_sums.h), and the
 // reductions (contact virial, kinetic sums) are formed per unit and summed here in unit order.
 // So runs under the normal-stress servo, which feeds the virial back into H, are bit-identical
 // for any thread count as well.
-#include <omp.h>
 
 #include <algorithm>
 #include <cstddef>
@@ -59,9 +59,9 @@ struct PassScratch {
 
 /// Runs work(t, first, last) over every run of units the shares hand out, on `threads` threads
 /// of the step's ThreadTeam (the shares reset for that many); t is the thread running the run.
+/// One thread runs the work directly, with no region and no handoff.
 template <class Work>
 void run_shares(WorkShares& shares, int threads, const Work& work) {
-  // One thread runs the work directly: no team, and no system call.
   ThreadTeam::shared().run(threads, [&](int t) {
     std::size_t first = 0, last = 0;
     while (shares.next(t, first, last)) work(t, first, last);
@@ -107,7 +107,7 @@ PairSums run_pair_pass_units(const LeesEdwardsBox& box, const ContactParameters&
                              const SegmentSums& sums, const std::int64_t* row_start,
                              std::size_t grain_count, PassScratch& scratch) {
   const std::size_t segments = force_segment_count(grain_count);
-  const int threads = omp_get_max_threads();
+  const int threads = ThreadTeam::shared().threads();
   scratch.shares.reset(threads, [&](int k) {
     return k >= threads ? segments : segment_share(row_start, grain_count, k, threads).first;
   });
@@ -140,7 +140,7 @@ GrainSums run_grain_pass_units(const GrainPassControl& c, const GrainPassInput& 
                                const GrainPassState& s, std::size_t grain_count,
                                PassScratch& scratch) {
   const std::size_t units = (grain_count + kGrainUnit - 1) / kGrainUnit;
-  const int threads = omp_get_max_threads();
+  const int threads = ThreadTeam::shared().threads();
   scratch.shares.reset(threads, [&](int k) { return split_point(units, k, threads); });
   scratch.unit_sums.assign(units, GrainSums{});
   GrainSums* per_unit = scratch.unit_sums.data();

@@ -8,6 +8,11 @@
 //   CheckpointOperation checkpoint.h5, --resume                         every checkpoint_minutes
 //   SummaryWriter       the window's statistics, summary.json, warnings when done
 // The wall clock is read every 64 steps and at each change of phase.
+//
+// The steps run inside one hold of the step's threads (ThreadTeam::hold, thread_team.h): the
+// passes of every step then start with a handoff, not an OpenMP region. The online analyses open
+// OpenMP regions of their own, so at a step where they have work the driver leaves the hold, runs
+// them on the same threads and holds them again; checkpoints and progress run inside, on thread 0.
 #include "src/engine/run_driver.h"
 
 #include <algorithm>
@@ -31,6 +36,7 @@
 #include "src/engine/run_context.h"
 #include "src/engine/run_warnings.h"
 #include "src/engine/summary_writer.h"
+#include "src/engine/thread_team.h"
 #include "src/engine/trigger.h"
 
 namespace shearcell {
@@ -60,7 +66,8 @@ class RunDriver {
   }
   void start();
   void on_sample(const Sample& s);
-  void after_step(Phase before);
+  bool after_step();
+  void finish_step(Phase before);
   std::optional<int> housekeeping(Phase before, long long steps_here);
   void write_checkpoint();
   template <class A>
@@ -124,16 +131,22 @@ void RunDriver::on_sample(const Sample& s) {
   summary_.on_sample(s, run_, phases_);
 }
 
-void RunDriver::after_step(Phase before) {
+/// The operations after a step up to the online analyses; true when these have work at this step
+/// (analyses_.after_step, then finish_step, complete the step).
+bool RunDriver::after_step() {
   const PhaseControl::Event event = phases_.after_step(run_);
-  if (phases_.phase() == Phase::Measure) {
-    if (event == PhaseControl::Event::MeasureStarted) analyses_.start(run_);
-    recorder_.after_step(run_,
-                         phases_.measure_start_strain());  // the window's first frame at strain 0
-    if (AnalysisOperation::trigger().due({run_.sim.step, run_.sim.strain, 0}))
-      analyses_.after_step(run_);
-    if (before == Phase::Measure) phases_.end_measure_if_done(run_);
-  }
+  if (phases_.phase() != Phase::Measure) return false;
+  if (event == PhaseControl::Event::MeasureStarted) analyses_.start(run_);
+  recorder_.after_step(run_,
+                       phases_.measure_start_strain());  // the window's first frame at strain 0
+  return AnalysisOperation::trigger().due({run_.sim.step, run_.sim.strain, 0}) &&
+         analyses_.due(run_);
+}
+
+/// The operations after the online analyses.
+void RunDriver::finish_step(Phase before) {
+  if (phases_.phase() == Phase::Measure && before == Phase::Measure)
+    phases_.end_measure_if_done(run_);
   progress_.count_step(before);
 }
 
@@ -171,14 +184,35 @@ int RunDriver::execute() {
   start();
   const auto sample_hook = [this](const Sample& s) { on_sample(s); };
   long long steps_here = 0;
-  while (!phases_.done()) {
-    const Phase before = phases_.phase();
-    run_.sim.advance(sample_hook);
-    after_step(before);
+  std::optional<int> status;
+  Phase before = phases_.phase();
+  bool analyses_due = false;
+  const auto finish = [&] {
+    finish_step(before);
     ++steps_here;
     if (wall_clock_check_.due({run_.sim.step, run_.sim.strain, 0}) || phases_.phase() != before)
-      if (const auto status = housekeeping(before, steps_here)) return *status;
+      status = housekeeping(before, steps_here);
+  };
+  // Steps until the run ends or stops, or until the analyses have work.
+  const auto steps = [&] {
+    while (!phases_.done() && !status) {
+      before = phases_.phase();
+      run_.sim.advance(sample_hook);
+      analyses_due = after_step();
+      if (analyses_due) return;
+      finish();
+    }
+  };
+  ThreadTeam& team = ThreadTeam::shared();
+  while (!phases_.done() && !status) {
+    team.hold(run_.threads, steps);
+    if (analyses_due) {
+      analyses_.after_step(run_);
+      analyses_due = false;
+      finish();
+    }
   }
+  if (status) return *status;
   const Moment end = moment();
   progress_.account(end, Phase::Done);
   progress_.print(run_, phases_, end, true);

@@ -1,7 +1,5 @@
 #include "src/engine/simulation.h"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -14,6 +12,7 @@
 #include "kernels/range_split.h"
 #include "src/engine/kernel_arguments.h"
 #include "src/engine/parallel_passes.h"
+#include "src/engine/thread_team.h"
 
 namespace shearcell {
 namespace {
@@ -34,8 +33,9 @@ PairSums run_pair_pass(const LeesEdwardsBox& box, const SimulationParameters& pa
   const std::size_t grain_count = grains.size();
   if (refresh) {
     list.grain_view.resize(GrainView::stride(params.friction) * grain_count);
-    const int threads = omp_get_max_threads();
-    ThreadTeam::shared().run(threads, [&](int t) {
+    ThreadTeam& team = ThreadTeam::shared();
+    const int threads = team.threads();
+    team.run(threads, [&](int t) {
       const auto [lo, hi] = chunk(grain_count, t, threads);
       if (params.friction)
         store_grain_view(list.grain_view.data(), lo, hi - lo, grains.x.data(), grains.y.data(),
@@ -133,7 +133,8 @@ void Simulation::sync_velocity_estimates() {
       if (rotation) grains.omega_est[g] = record[GrainView::kOmega];
     }
   };
-  ThreadTeam::shared().run_split(omp_get_max_threads(), n, copy);
+  ThreadTeam& team = ThreadTeam::shared();
+  team.run_split(team.threads(), n, copy);
   estimates_in_view_ = false;
 }
 

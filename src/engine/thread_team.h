@@ -1,27 +1,24 @@
 #pragma once
-// A persistent team of worker threads that runs the step's two passes (parallel_passes.h) and
-// the list builds.
+// The threads of the step: OpenMP's own, held in one parallel region for a run of steps.
 //
-// Why not an OpenMP region per pass: a libgomp region starts its workers with a futex wake (a
-// system call, dear on a paravirtualised VM) and ends in a barrier that wakes again, and a step
-// opens two regions, a fixed cost that weighs most on small cells. Here a launch is one
-// cache-line handoff each way: the workers spin on an epoch counter between jobs and make no
-// system call while they do. `Launch/Team` against `Launch/OpenMP` (bench_kernels) measures the
-// launch, `FullStep/*/N:1600/threads:2` what it means for a step.
+// hold(threads, body) opens one `#pragma omp parallel` region; its thread 0 runs body() and its
+// other threads wait there for the jobs that run() posts from body. A job is handed over through
+// one cache line (an epoch counter with the job beside it), so a pass starts without a system
+// call: a libgomp region per pass would start its workers with a futex wake and end in a
+// barrier, twice a step, a fixed cost that weighs most on small cells. Outside a hold, run()
+// opens a region of its own per job: correct, only dearer.
 //
-// Spinning workers hold their cores. So they spin only for a while after each job (spin_time,
-// longer than the gap between two passes), then sleep on the epoch (std::atomic::wait, a futex;
-// the next launch then pays one wake). Nothing of the step runs on OpenMP's own threads (list
-// builds and re-sorts run on this team too): libgomp's workers spin after each region as well,
-// and a spinning thread of either pool would take a core from the other's. The analyses, which
-// keep OpenMP, park the team first (park()).
+// Waiting threads spin on the epoch for spin_time after each job (longer than the gap between
+// two passes), then sleep on it (std::atomic::wait, a futex; the next job then pays one wake), so
+// that a long serial stretch of body (a checkpoint) leaves the cores free. There is no other
+// pool: the thread count is OpenMP's (omp_set_num_threads, OMP_NUM_THREADS) and OMP_PROC_BIND
+// and OMP_PLACES place the step's threads, as they place any OpenMP code's. Code that opens
+// OpenMP regions itself (the analyses) runs outside the hold: a region opened inside it would be
+// nested and get one thread.
 #include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
-#include <thread>
-#include <utility>
-#include <vector>
 
 #include "kernels/range_split.h"
 
@@ -29,25 +26,38 @@ namespace shearcell {
 
 class ThreadTeam {
  public:
-  /// The process's team, created on first use; its workers end at exit.
+  /// The process's team, which the step, the list builds and the run driver use.
   static ThreadTeam& shared();
 
-  ThreadTeam() = default;
-  ~ThreadTeam();
+  ThreadTeam();
   ThreadTeam(const ThreadTeam&) = delete;
   ThreadTeam& operator=(const ThreadTeam&) = delete;
 
-  /// Calls job(t) once for every t in [0, threads) and returns when all calls have: t = 0 on
-  /// the caller, the others on the workers, concurrently (the team grows or shrinks to
-  /// threads - 1 workers first). When the team cannot take the job, the calls run on the caller
-  /// one after another in order of t: one thread; a call from inside a job; a call while another
-  /// caller's job runs. An exception from index 0 leaves run() once the other indices are done;
-  /// one from another index ends the process (std::terminate), as from an OpenMP region.
+  /// Runs body() on the caller as thread 0 of one OpenMP region of `threads` threads, whose
+  /// other threads run the jobs body posts with run(); returns once body has and the region has
+  /// closed. An exception from body leaves hold() after the region has closed. Without a region
+  /// (body runs on the caller, its run()s as outside a hold): threads <= 1, a hold from inside a
+  /// hold, a job or another OpenMP region, and a team another thread holds.
+  template <class Body>
+  void hold(int threads, const Body& body) {
+    auto invoke = [](const void* context) { (*static_cast<const Body*>(context))(); };
+    hold_region(threads, invoke, &body);
+  }
+
+  /// Calls job(t) once for every t in [0, threads) and returns when all calls have, t = 0 on
+  /// the caller. Inside a hold of this team, on its thread 0: on the region's threads (index t
+  /// on thread t mod the region's size). Elsewhere: on a region opened for this job. On the
+  /// caller, one after another in order of t: threads <= 1, and a call from inside a job. An
+  /// exception from index 0 leaves run() once the other threads are done; one from another
+  /// index ends the process (std::terminate), as from any OpenMP region.
   template <class Job>
   void run(int threads, const Job& job) {
-    auto invoke = [](const void* context, int t) { (*static_cast<const Job*>(context))(t); };
-    if (threads <= 1 || !try_launch(threads, invoke, &job))
+    if (threads <= 1) {
       for (int t = 0; t < threads; ++t) job(t);
+      return;
+    }
+    auto invoke = [](const void* context, int t) { (*static_cast<const Job*>(context))(t); };
+    if (!try_dispatch(threads, invoke, &job)) run_region(threads, invoke, &job);
   }
 
   /// Runs body(t, first, last) for every share t of [0, n) (split_range, kernels/range_split.h),
@@ -60,38 +70,50 @@ class ThreadTeam {
     });
   }
 
-  /// How long a worker spins after a job before it sleeps.
-  void set_spin_time(std::chrono::microseconds spin) { spin_ns_.store(spin.count() * 1000); }
-  /// Sends the spinning workers to sleep now; the next run wakes them.
-  void park() { parked_.store(true, std::memory_order_relaxed); }
+  /// The threads a job should be cut for: the region's inside a hold of this team on its
+  /// thread 0, otherwise OpenMP's (omp_get_max_threads).
+  int threads() const;
+  /// The size of the region this thread holds the team in; 0 when it holds none.
+  int held_threads() const;
 
-  /// Workers now running (threads - 1 of the last run that launched).
-  int workers() const { return static_cast<int>(workers_.size()); }
-  /// Times a worker went to sleep, over the team's life (a test's window on the spin time).
+  /// How long a waiting thread spins after a job before it sleeps. Starts at 50 us, or 0 when
+  /// OMP_WAIT_POLICY is PASSIVE.
+  void set_spin_time(std::chrono::microseconds spin) { spin_ns_.store(spin.count() * 1000); }
+  std::chrono::microseconds spin_time() const {
+    return std::chrono::microseconds(spin_ns_.load() / 1000);
+  }
+  /// Times a waiting thread went to sleep, over the team's life (a test's window on the spin).
   std::int64_t sleeps() const { return sleeps_.load(); }
 
  private:
+  using HoldInvoke = void (*)(const void* body);
   using Invoke = void (*)(const void* job, int t);
-  /// Runs the job on the team and the caller; false, having run nothing, if the team is taken.
-  bool try_launch(int threads, Invoke invoke, const void* job);
-  /// Returns once every worker is done with the current job.
+  void hold_region(int threads, HoldInvoke body, const void* context);
+  /// Posts the job to the held region's threads and runs the caller's indices; false, having run
+  /// nothing, unless this thread holds the team and runs no job.
+  bool try_dispatch(int threads, Invoke invoke, const void* job);
+  /// The job on a region of its own (or on the caller, inside a job).
+  static void run_region(int threads, Invoke invoke, const void* job);
+  /// Posts the epoch's next value and wakes the sleepers.
+  void post();
+  /// Returns once every other thread of the region is done with the current job.
   void wait_for_workers();
-  void resize(int workers);
-  void work(int t, std::uint32_t seen);
+  /// Thread `self` of a region of `size`: runs each posted job's indices until quit.
+  void serve(int self, int size, std::uint32_t seen);
   /// Waits for the epoch to leave `seen` (spin, then sleep); returns the new epoch.
   std::uint32_t await_epoch(std::uint32_t seen);
 
-  std::vector<std::thread> workers_;
-  // The epoch and the job it posts (written by the caller before it bumps the epoch) share one
-  // cache line: a worker that sees the new epoch has the job with it, one transfer and not two.
+  // The epoch and the job it posts (written by thread 0 before it bumps the epoch) share one
+  // cache line: a thread that sees the new epoch has the job with it, one transfer and not two.
   alignas(64) std::atomic<std::uint32_t> epoch_{0};
   bool quit_ = false;
   Invoke invoke_ = nullptr;
   const void* job_ = nullptr;
-  alignas(64) std::atomic<int> remaining_{0};  ///< workers still in the current job
+  int job_threads_ = 0;
+  int region_threads_ = 0;  ///< the held region's size, written by thread 0 before any post
+  alignas(64) std::atomic<int> remaining_{0};  ///< threads still in the current job
   alignas(64) std::atomic<int> sleepers_{0};
-  std::atomic<bool> parked_{false};
-  std::atomic<bool> busy_{false};
+  std::atomic<bool> held_{false};
   std::atomic<std::int64_t> spin_ns_{50'000};
   std::atomic<std::int64_t> sleeps_{0};
 };
