@@ -35,9 +35,10 @@ class ThreadTeam {
 
   /// Runs body() on the caller as thread 0 of one OpenMP region of `threads` threads, whose
   /// other threads run the jobs body posts with run(); returns once body has and the region has
-  /// closed. An exception from body leaves hold() after the region has closed. Without a region
-  /// (body runs on the caller, its run()s as outside a hold): threads <= 1, a hold from inside a
-  /// hold, a job or another OpenMP region, and a team another thread holds.
+  /// closed. An exception from body leaves hold() after the region has closed. Inside a hold of
+  /// this team on its thread 0, body runs in that hold. Without a region (body runs on the
+  /// caller, its run()s as outside a hold): threads <= 1, a hold from inside a job or another
+  /// OpenMP region, and a team another thread holds.
   template <class Body>
   void hold(int threads, const Body& body) {
     auto invoke = [](const void* context) { (*static_cast<const Body*>(context))(); };
