@@ -18,6 +18,10 @@ class AnalysisOperation {
   static Trigger trigger() { return Trigger::periodic(1); }
   /// At the start of the measured window: the analyses the config asks for, if any.
   void start(const RunContext& run);
+  /// True when after_step has work at this step (OnlineAnalysis::parallel_work_due).
+  bool due(const RunContext& run) const {
+    return analysis_ != nullptr && analysis_->parallel_work_due(run.sim);
+  }
   void after_step(const RunContext& run);
   /// A window lengthened on resume (RunContext::window_layout_strain): the analyses run on to
   /// run.measure_strain, and take what the loaded state is already due (OnlineAnalysis).

@@ -84,7 +84,11 @@ class OnlineAnalysis {
                  double window_strain);
   /// At the start of the measured window.
   void start(const Simulation& sim);
-  /// After every step of the measured window.
+  /// True when after_step has work at this step of the measured window (an MSD sample, a track
+  /// frame, a snapshot); at other steps it does nothing. That work opens OpenMP regions, so the
+  /// run driver does it outside the step's hold of the threads (thread_team.h).
+  bool parallel_work_due(const Simulation& sim) const;
+  /// After a step of the measured window; does nothing unless parallel_work_due.
   void after_step(const Simulation& sim);
   /// Lengthens the window to `window_strain` (a resumed run): the MSD takes origins up to the new
   /// end, the blocks of the errors continue at their width, and the snapshots of the further
