@@ -199,7 +199,8 @@ void OnlineAnalysis::after_step(const Simulation& sim) {
     const Grains& g = sim.grains;
     gather_in_id_order(g, g.displacement_y, dy_);
     const double interval = msd_->options().sample_interval;
-    msd_->add_sample(static_cast<double>(since / scene_.msd_steps) * interval, dy_);
+    const std::int64_t sample = since / scene_.msd_steps;  // exact: since is a multiple
+    msd_->add_sample(static_cast<double>(sample) * interval, dy_);
   }
   take_snapshots(sim);
 }
