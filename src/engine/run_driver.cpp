@@ -16,7 +16,6 @@
 #include "src/engine/run_driver.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -27,62 +26,22 @@
 #include <vector>
 
 #include "src/config/config_loader.h"
-#include "src/config/config_schema.h"
 #include "src/core/errors.h"
 #include "src/engine/analysis_operation.h"
-#include "src/engine/block_statistics.h"
 #include "src/engine/checkpoint_operation.h"
 #include "src/engine/output_recorder.h"
 #include "src/engine/phase_control.h"
 #include "src/engine/progress_meter.h"
 #include "src/engine/run_context.h"
 #include "src/engine/run_warnings.h"
+#include "src/engine/stop_signal.h"
 #include "src/engine/summary_writer.h"
 #include "src/engine/thread_team.h"
 #include "src/engine/trigger.h"
+#include "src/engine/window_lengthening.h"
 
 namespace shearcell {
 namespace {
-
-std::atomic<int> g_stop_signal{0};
-
-std::string strain_text(double v) {
-  return config_schema::format_real(v, false);
-}
-/// A strain computed here (not typed by the user), to ten digits.
-std::string rounded_strain_text(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.10g", v);
-  return text;
-}
-
-/// A run resumed past the start of its window with run.measure_strain = `requested`: allowed when
-/// it keeps what was measured (no shorter than the checkpointed window) and ends on a block of
-/// the laid-out width. Throws InputError naming the key, the value and what is allowed.
-void check_lengthening(double layout_strain, double checkpointed_strain, double requested) {
-  const double width = layout_strain / static_cast<double>(measure_block_count(layout_strain));
-  const auto next = [&](int k) {
-    const auto blocks = extended_block_count(layout_strain, checkpointed_strain);
-    return rounded_strain_text(static_cast<double>(blocks.value_or(0) + k) * width);
-  };
-  const std::string allowed = "allowed: " + strain_text(checkpointed_strain) +
-                              " (as checkpointed) or longer, in whole blocks of " +
-                              rounded_strain_text(width) + " strain (" + next(1) + ", " + next(2) +
-                              ", ...)";
-  if (requested < checkpointed_strain)
-    throw InputError("--resume: run.measure_strain = " + strain_text(requested) +
-                     " is shorter than the checkpointed run's measured window (" +
-                     strain_text(checkpointed_strain) +
-                     "), which has begun: what was measured stays; " + allowed);
-  if (!extended_block_count(layout_strain, requested))
-    throw InputError("--resume: run.measure_strain = " + strain_text(requested) +
-                     " does not end on a block of the measured window, whose blocks are " +
-                     rounded_strain_text(width) + " strain wide (run.measure_strain = " +
-                     strain_text(layout_strain) + " when it opened); " + allowed);
-}
-extern "C" void handle_stop_signal(int sig) {
-  g_stop_signal.store(sig);
-}
 
 class RunDriver {
  public:
@@ -102,6 +61,8 @@ class RunDriver {
     return {run_.sim.step, run_.sim.strain, wall};
   }
   void start();
+  void resume();
+  int finish_run();
   void on_sample(const Sample& s);
   bool after_step();
   void finish_step(Phase before);
@@ -137,41 +98,7 @@ void RunDriver::visit(A& a) {
 void RunDriver::start() {
   OutputRecorder::check_directory(run_.options);
   if (run_.options.resume) {
-    Phase checkpointed = Phase::Prepare;
-    bool window_changed = false;
-    checkpoint_.load([&](LoadingArchive& a, const ResumeChanges& changes) {
-      checkpointed = PhaseControl::checkpointed_phase(a);
-      if (changes.before_window_change && checkpointed >= Phase::Measure)
-        throw InputError("--resume: " + *changes.before_window_change +
-                         ", but the checkpointed run is past the start of its measured window: "
-                         "start a new run with it, or resume with the checkpointed value");
-      window_changed = changes.measure_strain_changed || changes.before_window_change;
-      // The window as the checkpoint has it; its layout unless the checkpoint stores another.
-      run_.window_loaded_strain = changes.checkpointed_measure_strain;
-      run_.window_layout_strain = changes.checkpointed_measure_strain;
-      run_.prepare_load();
-      visit(a);
-    });
-    run_.check_loaded(checkpoint_.path().string());
-    const bool lengthened = window_changed && checkpointed >= Phase::Measure;
-    if (lengthened) {
-      check_lengthening(run_.window_layout_strain, run_.window_loaded_strain,
-                        run_.scene.config.run.measure_strain);
-    } else if (checkpointed < Phase::Measure) {
-      // Before the window its blocks, lags and snapshots are laid out from the new length.
-      run_.window_layout_strain = run_.scene.config.run.measure_strain;
-      if (window_changed) summary_ = SummaryWriter(run_);
-    }
-    recorder_.resume_output(checkpoint_.config_text());
-    if (lengthened) {
-      // A window lengthened past its old end (or before it): the blocks, analyses and frames
-      // run on; what the loaded state is already due (a frame or snapshot at the old end) is
-      // taken from it, as the step that reached that strain would have.
-      phases_.reopen_window();
-      summary_.extend(run_);
-      recorder_.after_step(run_, phases_.measure_start_strain());
-      analyses_.extend(run_);
-    }
+    resume();
   } else {
     phases_.start_prepare(run_);
     recorder_.create_files(run_, checkpoint_.config_text());
@@ -180,6 +107,46 @@ void RunDriver::start() {
   const Moment now = moment();
   progress_.start(now);
   checkpoint_.mark(now);
+}
+
+/// Loads the checkpoint; a window whose length changed is laid out anew before it began, or
+/// lengthened (window_lengthening.h) once it has.
+void RunDriver::resume() {
+  Phase checkpointed = Phase::Prepare;
+  bool window_changed = false;
+  checkpoint_.load([&](LoadingArchive& a, const ResumeChanges& changes) {
+    checkpointed = PhaseControl::checkpointed_phase(a);
+    if (changes.before_window_change && checkpointed >= Phase::Measure)
+      throw InputError("--resume: " + *changes.before_window_change +
+                       ", but the checkpointed run is past the start of its measured window: "
+                       "start a new run with it, or resume with the checkpointed value");
+    window_changed = changes.measure_strain_changed || changes.before_window_change;
+    // The window as the checkpoint has it; its layout unless the checkpoint stores another.
+    run_.window_loaded_strain = changes.checkpointed_measure_strain;
+    run_.window_layout_strain = changes.checkpointed_measure_strain;
+    run_.prepare_load();
+    visit(a);
+  });
+  run_.check_loaded(checkpoint_.path().string());
+  const bool lengthened = window_changed && checkpointed >= Phase::Measure;
+  if (lengthened) {
+    check_lengthening(run_.window_layout_strain, run_.window_loaded_strain,
+                      run_.scene.config.run.measure_strain);
+  } else if (checkpointed < Phase::Measure) {
+    // Before the window its blocks, lags and snapshots are laid out from the new length.
+    run_.window_layout_strain = run_.scene.config.run.measure_strain;
+    if (window_changed) summary_ = SummaryWriter(run_);
+  }
+  recorder_.resume_output(checkpoint_.config_text());
+  if (lengthened) {
+    // A window lengthened past its old end (or before it): the blocks, analyses and frames
+    // run on; what the loaded state is already due (a frame or snapshot at the old end) is
+    // taken from it, as the step that reached that strain would have.
+    phases_.reopen_window();
+    summary_.extend(run_);
+    recorder_.after_step(run_, phases_.measure_start_strain());
+    analyses_.extend(run_);
+  }
 }
 
 void RunDriver::on_sample(const Sample& s) {
@@ -217,7 +184,7 @@ std::optional<int> RunDriver::housekeeping(Phase before, long long steps_here) {
     throw RunError("the simulation became unstable (non-finite cell height or stress) at step " +
                    std::to_string(sim.step));
   progress_.print(run_, phases_, now, false);
-  const int sig = g_stop_signal.load();
+  const int sig = requested_stop_signal();
   const long long stop_after = run_.options.stop_after_steps;
   if (sig != 0 || (stop_after >= 0 && steps_here >= stop_after)) {
     write_checkpoint();
@@ -269,7 +236,13 @@ int RunDriver::execute() {
       finish();
     }
   }
-  if (status) return *status;
+  return status ? *status : finish_run();
+}
+
+/// The run is done: the last progress line, summary.json with the result block, the final
+/// checkpoint, and the warnings (on stderr even with --quiet: a run that went wrong never ends
+/// silently).
+int RunDriver::finish_run() {
   const Moment end = moment();
   progress_.account(end, Phase::Done);
   progress_.print(run_, phases_, end, true);
@@ -289,11 +262,6 @@ int RunDriver::execute() {
 }
 
 }  // namespace
-
-void install_stop_handlers() {
-  std::signal(SIGINT, handle_stop_signal);
-  std::signal(SIGTERM, handle_stop_signal);
-}
 
 int automatic_thread_count(std::int64_t grains, int cores) {
   return static_cast<int>(

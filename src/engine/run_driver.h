@@ -7,6 +7,7 @@
 #include <string>
 
 #include "src/config/scene_config.h"
+#include "src/engine/stop_signal.h"  // install_stop_handlers, for run_scene's callers
 
 namespace shearcell {
 
@@ -35,8 +36,5 @@ inline constexpr int kExitWarnings = 3;
 /// failure, 130/143 interrupted by SIGINT/SIGTERM after writing a checkpoint). Throws InputError
 /// for bad input before any work.
 int run_scene(const SceneConfig& config, const RunOptions& options);
-
-/// Installs the SIGINT/SIGTERM handlers that ask a running scene to checkpoint and stop.
-void install_stop_handlers();
 
 }  // namespace shearcell
