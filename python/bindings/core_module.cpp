@@ -185,7 +185,7 @@ class PairCorrelationBinding {
     py::dict out;
     out["r"] = to_array(r.bin_centre);
     out["g"] = to_array(r.g);
-    out["all_pairs"] = to_array(r.all_pairs);
+    out["all_pairs"] = to_array(r.all_pairs_per_window);
     out["same_vortex_pairs"] = to_array(r.same_pairs);
     out["self_all"] = r.self_all;
     out["self_same"] = r.self_same;

@@ -143,8 +143,10 @@ class PairCorrelation:
     """g(r), the probability that two grains a distance r apart are in the same vortex, summed over
     snapshots (engine: PairCorrelationAccumulator), and the vortex size l from it.
 
-    r: bin centres (length units of the positions); g: same / all per bin; all_pairs,
-    same_vortex_pairs: pair counts per bin over all snapshots; self_g: the r = 0 bin (grains in a
+    r: bin centres (length units of the positions); g: same / all per bin; all_pairs: the all-pairs
+    denominator per bin over all snapshots (as run.h5's pair_correlation/all_pairs: counted near
+    contact, the even count or the scaled reference counts beyond); same_vortex_pairs: same-vortex
+    pair counts per bin over all snapshots; self_g: the r = 0 bin (grains in a
     vortex over all grains; 0 with self_pairs off); vortex_size, vortex_size_err: l and its standard
     error over snapshot blocks (length units of the positions).
     """

@@ -57,6 +57,25 @@ def test_pair_correlation_over_the_snapshots_gives_the_engines_vortex_size(core,
     assert shearcell.vortex_size(g.r, g.g, g.self_g) == g.vortex_size
 
 
+def test_counted_far_pairs_give_the_counted_all_pairs(core, quick_run):
+    # Beyond exact_pairs_within the default holds the even count of each cell; "counted" counts
+    # the pairs themselves, and the near bins are the same either way.
+    run = shearcell.load(quick_run)
+    snapshots = []
+    for s in range(len(run.vortices.labels)):
+        positions, velocities, radii, box, offset, rate = snapshot_inputs(run, s)
+        snapshots.append((positions, box, offset,
+                          shearcell.find_vortices(positions, velocities, radii, box, offset, rate)))
+    even = shearcell.pair_correlation(snapshots, exact_pairs_within=3.0)
+    counted = shearcell.pair_correlation(snapshots, exact_pairs_within=3.0, far_pairs="counted")
+    near = even.r < 3.0 - 1e-9
+    assert np.array_equal(even.all_pairs[near], counted.all_pairs[near])
+    far_even, far_counted = even.all_pairs[~near], counted.all_pairs[~near]
+    assert not np.array_equal(far_even, far_counted)  # the even count, not integers
+    assert abs(far_even.sum() / far_counted.sum() - 1) < 0.05  # a dense packing is nearly even
+    assert np.array_equal(even.same_vortex_pairs, counted.same_vortex_pairs)
+
+
 def test_msd_of_the_frames_equals_the_engines_offline_msd(core, reanalysed):
     run = shearcell.load(reanalysed("analysis.vortices=false"), offline=True)
     assert run.summary["analysis_source"].endswith("MSD")
@@ -167,6 +186,8 @@ def test_bad_options_name_the_option(core):
         shearcell.vortices(points, points, None, (5, 5), jamming_threshold="touching")
     with pytest.raises(ValueError, match="pair_weight"):
         shearcell.pair_correlation([(points, (5, 5), 0.0, [])], pair_weight="mass")
+    with pytest.raises(ValueError, match="far_pairs: 'sampled' is not one of"):
+        shearcell.pair_correlation([(points, (5, 5), 0.0, [])], far_pairs="sampled")
     with pytest.raises(ValueError, match="points: expected shape"):
         shearcell.periodic_delaunay(points[:, 0], (5, 5))
 
