@@ -18,6 +18,16 @@ def snapshot_inputs(run, snapshot):
     return f.positions[k], f.velocities[k], f.diameter / 2, f.box[k], f.offset[k], shear_rate
 
 
+def vortex_snapshots(run):
+    """Every vortex snapshot of the run as pair_correlation takes it, its vortices found again."""
+    snapshots = []
+    for s in range(len(run.vortices.labels)):
+        positions, velocities, radii, box, offset, rate = snapshot_inputs(run, s)
+        snapshots.append((positions, box, offset,
+                          shearcell.find_vortices(positions, velocities, radii, box, offset, rate)))
+    return snapshots
+
+
 def test_vortex_labels_equal_the_engines_on_every_snapshot(core, quick_run):
     run = shearcell.load(quick_run)
     assert len(run.vortices.labels) == 4
@@ -43,11 +53,7 @@ def test_jamming_threshold_option_equals_the_engines(core, reanalysed, threshold
 
 def test_pair_correlation_over_the_snapshots_gives_the_engines_vortex_size(core, quick_run):
     run = shearcell.load(quick_run)
-    snapshots = []
-    for s in range(len(run.vortices.labels)):
-        positions, velocities, radii, box, offset, rate = snapshot_inputs(run, s)
-        snapshots.append((positions, box, offset,
-                          shearcell.find_vortices(positions, velocities, radii, box, offset, rate)))
+    snapshots = vortex_snapshots(run)
     g = shearcell.pair_correlation(snapshots, r_max=0.49 * min(run.frames.box[0]),
                                    expected_snapshots=run.config["analysis"]["snapshots"])
     assert g.snapshots == 4
@@ -61,11 +67,7 @@ def test_counted_far_pairs_give_the_counted_all_pairs(core, quick_run):
     # Beyond exact_pairs_within the default holds the even count of each cell; "counted" counts
     # the pairs themselves, and the near bins are the same either way.
     run = shearcell.load(quick_run)
-    snapshots = []
-    for s in range(len(run.vortices.labels)):
-        positions, velocities, radii, box, offset, rate = snapshot_inputs(run, s)
-        snapshots.append((positions, box, offset,
-                          shearcell.find_vortices(positions, velocities, radii, box, offset, rate)))
+    snapshots = vortex_snapshots(run)
     even = shearcell.pair_correlation(snapshots, exact_pairs_within=3.0)
     counted = shearcell.pair_correlation(snapshots, exact_pairs_within=3.0, far_pairs="counted")
     near = even.r < 3.0 - 1e-9
@@ -203,11 +205,7 @@ def test_pair_options_give_the_engines_readings(core, quick_run, tmp_path, weigh
     assert r.returncode == 0, r.stderr
     engine = json.loads(summary_path.read_text())
     run = shearcell.load(quick_run)
-    snapshots = []
-    for s in range(len(run.vortices.labels)):
-        positions, velocities, radii, box, offset, rate = snapshot_inputs(run, s)
-        snapshots.append((positions, box, offset,
-                          shearcell.find_vortices(positions, velocities, radii, box, offset, rate)))
+    snapshots = vortex_snapshots(run)
     g = shearcell.pair_correlation(snapshots, r_max=0.49 * min(run.frames.box[0]),
                                    expected_snapshots=run.config["analysis"]["snapshots"],
                                    pair_weight=weight, pair_distance=distance)
