@@ -58,7 +58,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"override", "", "--set contact.friction=-1", "contact.friction"},
         BadInput{"override_form", "", "--set contact.friction", "contact.friction"},
         BadInput{"tiny_cell", "[cell]\nheight = 3.0\n", "", "cell.height"},
-        BadInput{"threads", "", "--threads -3", "threads"}),
+        BadInput{"threads", "", "--threads -3", "threads"},
+        BadInput{"near_interval_with_counted_far_pairs", "",
+                 "--set analysis.far_pairs=counted --set analysis.near_pair_interval=3",
+                 "analysis.near_pair_interval"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(Cli, MissingConfigAndUnwritableOutputAreRefused) {

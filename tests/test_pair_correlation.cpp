@@ -490,6 +490,7 @@ TEST(PairCorrelationHomogeneous, SaveLoadMidStreamIsIdentical) {
   // A run whose far bins are counted refuses the checkpoint.
   PairCorrelationOptions other = options;
   other.far_pairs = FarPairs::Counted;
+  other.near_every = 1;  // counted far bins count the near bins in every snapshot
   PairCorrelationAccumulator counted(other);
   LoadingArchive again(data, "checkpoint.h5");
   EXPECT_THROW(counted.visit(again, "analysis/gr/"), std::invalid_argument);

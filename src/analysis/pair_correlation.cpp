@@ -112,6 +112,8 @@ std::int64_t reference_interval(std::int64_t grains, std::int64_t snapshots, dou
 
 PairCorrelationAccumulator::PairCorrelationAccumulator(const PairCorrelationOptions& options)
     : options_(options) {
+  if (options.far_pairs == FarPairs::Counted && options.near_every != 1)
+    throw std::invalid_argument("g(r): counted far bins count the near bins in every snapshot");
   if (!(options.bin_width > 0.0) || !(options.r_max > 0.0) || options.blocks < 1 ||
       options.expected_snapshots < 1 || options.reference_every < 1 || options.near_every < 1) {
     throw std::invalid_argument(

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <string>
 
 #include "src/core/errors.h"
 #include "src/engine/contact_model.h"
@@ -166,6 +167,12 @@ Scene resolve_scene(const SceneConfig& config) {
   resolve_cell(config, s);
   resolve_simulation(config, s);
   check_cell_size(config, s);
+  // Counted far bins come with near bins counted in every snapshot (pair_correlation.h).
+  if (config.analysis.far_pairs == "counted" && config.analysis.near_pair_interval != 1)
+    throw InputError(
+        "analysis.near_pair_interval = " + std::to_string(config.analysis.near_pair_interval) +
+        " applies to analysis.far_pairs = \"homogeneous\" only: allowed 1 with "
+        "analysis.far_pairs = \"counted\"");
   return s;
 }
 
