@@ -10,7 +10,7 @@ tidy="$(command -v clang-tidy-14 || command -v clang-tidy)"
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
 status=0
-"$runner" -clang-tidy-binary "$tidy" -p build/release -j "$(nproc)" -quiet '/(src|kernels)/' \
+"$runner" -clang-tidy-binary "$tidy" -p build/release -j "$(nproc)" -quiet "^$(pwd)/(src|kernels)/" \
   > "$log" 2>&1 || status=$?
 if ((status != 0)) || grep -qE "(warning|error): " "$log"; then
   grep -E -A3 "(warning|error): " "$log" >&2 || tail -n 40 "$log" >&2
