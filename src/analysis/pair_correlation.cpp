@@ -273,6 +273,16 @@ void PairCorrelationAccumulator::add_homogeneous_far_bins(std::size_t n, const L
   }
 }
 
+PairCorrelationAccumulator::Binning PairCorrelationAccumulator::near_binning(
+    const Binning& binning) const {
+  Binning near = binning;
+  const double near_edge = near_bins_ * options_.bin_width;
+  near.cutoff_squared = std::min(binning.cutoff_squared, near_edge * near_edge);
+  near.last_bin = near_bins_ - 1;
+  near.outside = near_bins_;
+  return near;
+}
+
 void PairCorrelationAccumulator::count_near_bins(std::span<const double> x,
                                                  std::span<const double> y,
                                                  const LeesEdwardsBox& box, const Binning& binning,
@@ -282,11 +292,7 @@ void PairCorrelationAccumulator::count_near_bins(std::span<const double> x,
     return;
   }
   // A cell too small for the cell list: the whole triangle, of which the near bins are kept.
-  Binning near = binning;
-  const double near_edge = near_bins_ * options_.bin_width;
-  near.cutoff_squared = std::min(binning.cutoff_squared, near_edge * near_edge);
-  near.last_bin = near_bins_ - 1;
-  near.outside = near_bins_;
+  const Binning near = near_binning(binning);
   count_all_bins(x, y, box, near, block_all, near_bins_);
 }
 
@@ -295,11 +301,7 @@ void PairCorrelationAccumulator::count_near_bins_from_cells(std::span<const doub
                                                             const LeesEdwardsBox& box,
                                                             const Binning& binning,
                                                             std::int64_t* block_all) {
-  Binning near = binning;
-  const double near_edge = near_bins_ * options_.bin_width;
-  near.cutoff_squared = std::min(binning.cutoff_squared, near_edge * near_edge);
-  near.last_bin = near_bins_ - 1;
-  near.outside = near_bins_;
+  const Binning near = near_binning(binning);
   const std::size_t stride = (static_cast<std::size_t>(near_bins_ + 1) + 7) / 8 * 8;
   thread_histograms_.assign(kCopies * stride, 0);
   std::int64_t* histogram = thread_histograms_.data();

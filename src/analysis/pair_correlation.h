@@ -170,6 +170,8 @@ class PairCorrelationAccumulator {
   /// Adds this snapshot's homogeneous count to the far bins of `block`.
   void add_homogeneous_far_bins(std::size_t n, const LeesEdwardsBox& box, const Binning& binning,
                                 std::size_t block);
+  /// The binning of the near bins alone (pairs beyond them fall outside).
+  Binning near_binning(const Binning& binning) const;
   /// Adds the near bins' pairs: from the cell list, or from the whole triangle when the cell is
   /// too small for it.
   void count_near_bins(std::span<const double> x, std::span<const double> y,
