@@ -267,14 +267,17 @@ TEST(ThreadTeam, WaitingThreadsSleepWhenTheirSpinIsOverAndWakeForTheNextJob) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     // Both waiting threads (one that entered the region late may have slept before its first
     // job too).
-    const std::int64_t asleep = team.sleeps();
-    EXPECT_GE(asleep, 2);
+    EXPECT_GE(team.sleeps(), 2);
+    // Every job wakes both (or finds one still spinning), and both fall asleep again after it:
+    // two more sleeps per job, however long a loaded machine takes to let them doze off.
     for (int repeat = 0; repeat < 20; ++repeat) {
+      const std::int64_t before = team.sleeps();
       ASSERT_NO_FATAL_FAILURE(expect_each_index_once_on_its_own_thread(run_recorded(team, 3)));
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));  // asleep again before the next
+      const auto by = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (team.sleeps() < before + 2 && std::chrono::steady_clock::now() < by)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      ASSERT_GE(team.sleeps(), before + 2) << "job " << repeat;
     }
-    // Each job found them asleep (a loaded machine may not have let every thread doze off yet).
-    EXPECT_GE(team.sleeps() - asleep, 20);
   });
 }
 
