@@ -46,6 +46,20 @@ PairCorrelationOptions options_for(double r_max, bool self_pairs) {
   return options;
 }
 
+/// The accumulator's checkpoint fields, as a run's checkpoint holds them.
+io::CheckpointData saved_checkpoint(PairCorrelationAccumulator& accumulator) {
+  io::CheckpointData data;
+  SavingArchive saving(data);
+  accumulator.visit(saving, "analysis/gr/");
+  return data;
+}
+
+/// Loads `data` into the accumulator (std::invalid_argument when its layout differs).
+void load_checkpoint(PairCorrelationAccumulator& accumulator, const io::CheckpointData& data) {
+  LoadingArchive loading(data, "checkpoint.h5");
+  accumulator.visit(loading, "analysis/gr/");
+}
+
 // Vortices {0, 1, 3} and {2, 3}: grain 3 is in both, so pair 2-3 is "same" through a vortex that
 // is not grain 3's primary one.
 OwnedVortices shared_grain_vortices() {
@@ -253,12 +267,9 @@ TEST(PairCorrelation, SaveLoadMidStreamIsIdentical) {
   }
   PairCorrelationAccumulator before(options);
   before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
-  io::CheckpointData data;
-  SavingArchive saving(data);
-  before.visit(saving, "analysis/gr/");
+  io::CheckpointData data = saved_checkpoint(before);
   PairCorrelationAccumulator resumed(options);
-  LoadingArchive loading(data, "checkpoint.h5");
-  resumed.visit(loading, "analysis/gr/");
+  load_checkpoint(resumed, data);
   resumed.add_snapshot(second.x, second.y, second.box, second.vortices.view());
   resumed.add_snapshot(first.x, first.y, first.box, first.vortices.view());
   const PairCorrelationResult a = uninterrupted.result(), b = resumed.result();
@@ -271,7 +282,7 @@ TEST(PairCorrelation, SaveLoadMidStreamIsIdentical) {
   PairCorrelationOptions other = options;
   other.bin_width = 0.2;
   PairCorrelationAccumulator mismatched(other);
-  EXPECT_THROW(mismatched.visit(loading, "analysis/gr/"), std::invalid_argument);
+  EXPECT_THROW(load_checkpoint(mismatched, data), std::invalid_argument);
 }
 
 TEST(PairCorrelation, RejectsBadInput) {
@@ -305,14 +316,11 @@ TEST(PairCorrelation, ACheckpointOfTheEverySnapshotLayoutContinuesCountingEveryS
   for (const RandomScene* s : {&first, &second, &first})
     uninterrupted.add_snapshot(s->x, s->y, s->box, s->vortices.view());
   before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
-  io::CheckpointData data;
-  SavingArchive saving(data);
-  before.visit(saving, "analysis/gr/");
+  io::CheckpointData data = saved_checkpoint(before);
   data.integers["analysis/gr/layout"].resize(4);
   data.integers.erase("analysis/gr/reference_snapshots");
   PairCorrelationAccumulator resumed(sparse);
-  LoadingArchive loading(data, "checkpoint.h5");
-  resumed.visit(loading, "analysis/gr/");
+  load_checkpoint(resumed, data);
   resumed.add_snapshot(second.x, second.y, second.box, second.vortices.view());
   resumed.add_snapshot(first.x, first.y, first.box, first.vortices.view());
   const PairCorrelationResult a = uninterrupted.result(), b = resumed.result();
@@ -323,8 +331,8 @@ TEST(PairCorrelation, ACheckpointOfTheEverySnapshotLayoutContinuesCountingEveryS
   EXPECT_EQ(a.vortex_size_err, b.vortex_size_err);
   // Loaded as it is, the same record under the sparse layout would be refused.
   data.integers["analysis/gr/layout"].push_back(1);
-  EXPECT_THROW(PairCorrelationAccumulator(sparse).visit(loading, "analysis/gr/"),
-               std::invalid_argument);
+  PairCorrelationAccumulator refusing(sparse);
+  EXPECT_THROW(load_checkpoint(refusing, data), std::invalid_argument);
 }
 
 TEST(PairCorrelation, ReferenceSnapshotsKeepTheNearBinsExact) {
@@ -475,11 +483,8 @@ TEST(PairCorrelationHomogeneous, SaveLoadMidStreamIsIdentical) {
   for (const RandomScene* s : order)
     uninterrupted.add_snapshot(s->x, s->y, s->box, s->vortices.view());
   before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
-  io::CheckpointData data;
-  SavingArchive saving(data);
-  before.visit(saving, "analysis/gr/");
-  LoadingArchive loading(data, "checkpoint.h5");
-  resumed.visit(loading, "analysis/gr/");
+  io::CheckpointData data = saved_checkpoint(before);
+  load_checkpoint(resumed, data);
   for (std::size_t k = 1; k < order.size(); ++k)
     resumed.add_snapshot(order[k]->x, order[k]->y, order[k]->box, order[k]->vortices.view());
   const PairCorrelationResult a = uninterrupted.result(), b = resumed.result();
@@ -492,8 +497,7 @@ TEST(PairCorrelationHomogeneous, SaveLoadMidStreamIsIdentical) {
   other.far_pairs = FarPairs::Counted;
   other.near_every = 1;  // counted far bins count the near bins in every snapshot
   PairCorrelationAccumulator counted(other);
-  LoadingArchive again(data, "checkpoint.h5");
-  EXPECT_THROW(counted.visit(again, "analysis/gr/"), std::invalid_argument);
+  EXPECT_THROW(load_checkpoint(counted, data), std::invalid_argument);
 }
 
 TEST(PairCorrelationHomogeneous, ACheckpointWithCountedFarBinsContinuesCountingThem) {
@@ -511,12 +515,9 @@ TEST(PairCorrelationHomogeneous, ACheckpointWithCountedFarBinsContinuesCountingT
   for (const RandomScene* s : {&first, &second, &first})
     uninterrupted.add_snapshot(s->x, s->y, s->box, s->vortices.view());
   before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
-  io::CheckpointData data;
-  SavingArchive saving(data);
-  before.visit(saving, "analysis/gr/");
+  io::CheckpointData data = saved_checkpoint(before);
   EXPECT_EQ(data.integers.at("analysis/gr/layout").size(), 6u);
-  LoadingArchive loading(data, "checkpoint.h5");
-  resumed.visit(loading, "analysis/gr/");
+  load_checkpoint(resumed, data);
   resumed.add_snapshot(second.x, second.y, second.box, second.vortices.view());
   resumed.add_snapshot(first.x, first.y, first.box, first.vortices.view());
   const PairCorrelationResult a = uninterrupted.result(), b = resumed.result();
