@@ -5,8 +5,9 @@
 
 For every finished run in SWEEP_DIR/runs (frames saved), `shearcell analyze` computes l three
 ways: far bins counted in reference snapshots (analysis.far_pairs = "counted"), the homogeneous
-count (the default), and the homogeneous count with the near bins counted in every 4th snapshot
-(analysis.near_pair_interval = 4). Prints, per run, l +/- its error for the first and the shift
+count (the default, all pairs counted within analysis.exact_pairs_within = 6 d), the homogeneous
+count with the near bins counted in every 4th snapshot (analysis.near_pair_interval = 4), and the
+homogeneous count from 4 d and from 3 d (analysis.exact_pairs_within = 4, 3). Prints, per run, l +/- its error for the first and the shift
 of the others in units of that error, with the wall time of each `analyze`.
 """
 import argparse
@@ -20,6 +21,8 @@ SETTINGS = {
     "counted": ["--set", "analysis.far_pairs=counted"],
     "homogeneous": [],
     "homogeneous, near every 4th": ["--set", "analysis.near_pair_interval=4"],
+    "homogeneous beyond 4 d": ["--set", "analysis.exact_pairs_within=4"],
+    "homogeneous beyond 3 d": ["--set", "analysis.exact_pairs_within=3"],
 }
 
 

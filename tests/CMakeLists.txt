@@ -11,7 +11,7 @@ function(shearcell_add_test source label)
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
   # A module's tests link only that module, so they build while other modules are mid-change.
-  if(name MATCHES "^test_(delaunay|predicates|vortices|vortex_tracks|msd|pair_correlation|analysis)")
+  if(name MATCHES "^test_(delaunay|predicates|vortices|vortex_tracks|msd|near_pairs|pair_correlation|analysis)")
     set(lib shearcell_analysis)
   elseif(name MATCHES "^test_config")
     set(lib shearcell_config)

@@ -426,6 +426,40 @@ TEST(PairCorrelationHomogeneous, FarBinsHoldTheEvenCountOfEachSnapshotsCell) {
   EXPECT_GT(r.all_pairs[29], 0);  // the near bins are counted
 }
 
+TEST(PairCorrelationHomogeneous, NearBinsFromTheCellListEqualABruteForceCountOnAnyThreads) {
+  // Enough grains for the threaded cell-list count; 1 and 2 threads against the full triangle.
+  const RandomScene scene = random_scene(3000, 61);
+  const double exact_within = 6.0;
+  std::vector<std::int64_t> expected(120, 0);
+  for (std::size_t i = 0; i < scene.x.size(); ++i) {
+    for (std::size_t j = i + 1; j < scene.x.size(); ++j) {
+      const PairSeparation s =
+          separation(scene.box, scene.x[i], scene.y[i], scene.x[j], scene.y[j]);
+      const double distance = std::sqrt(s.dx * s.dx + s.dy * s.dy);
+      if (distance < exact_within) ++expected[static_cast<std::size_t>(distance / 0.1)];
+    }
+  }
+#ifdef _OPENMP
+  const int threads = omp_get_max_threads();
+  for (const int t : {1, 2}) {
+    omp_set_num_threads(t);
+#else
+  for (const int t : {1}) {
+#endif
+    SCOPED_TRACE(t);
+    PairCorrelationAccumulator accumulator(homogeneous_options(exact_within, 1));
+    accumulator.add_snapshot(scene.x, scene.y, scene.box, scene.vortices.view());
+    const PairCorrelationResult r = accumulator.result();
+    for (std::size_t bin = 0; bin < expected.size(); ++bin) {
+      const std::int64_t counted = bin < 60 ? expected[bin] : 0;  // nothing counted beyond 6 d
+      EXPECT_EQ(r.all_pairs[bin], counted) << "bin " << bin;
+    }
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(threads);
+#endif
+}
+
 TEST(PairCorrelationHomogeneous, EvenCountAgreesWithCountedPairsOfUniformPoints) {
   // Independent uniform points in a sheared cell: the counted far bins scatter about the even
   // count by their Poisson noise, across the boundary's shifted images too.

@@ -203,7 +203,7 @@ void PairCorrelationAccumulator::add_snapshot(std::span<const double> x, std::sp
     }
   } else if (near_bins_ > 0 && snapshots_ % options_.reference_every != 0 &&
              near_pairs_.build(x, y, box, near_bins_ * binning.bin_width)) {
-    count_near_bins_from_cells(x, y, box, binning, block_all);
+    count_near_bins_from_cells(box, binning, block_all);
     ++block_near_snapshots_[block];
   } else {
     count_all_bins(x, y, box, binning, block_all, bins_);
@@ -288,7 +288,7 @@ void PairCorrelationAccumulator::count_near_bins(std::span<const double> x,
                                                  const LeesEdwardsBox& box, const Binning& binning,
                                                  std::int64_t* block_all) {
   if (near_pairs_.build(x, y, box, near_bins_ * binning.bin_width)) {
-    count_near_bins_from_cells(x, y, box, binning, block_all);
+    count_near_bins_from_cells(box, binning, block_all);
     return;
   }
   // A cell too small for the cell list: the whole triangle, of which the near bins are kept.
@@ -296,22 +296,45 @@ void PairCorrelationAccumulator::count_near_bins(std::span<const double> x,
   count_all_bins(x, y, box, near, block_all, near_bins_);
 }
 
-void PairCorrelationAccumulator::count_near_bins_from_cells(std::span<const double> x,
-                                                            std::span<const double> y,
-                                                            const LeesEdwardsBox& box,
+void PairCorrelationAccumulator::count_near_bins_from_cells(const LeesEdwardsBox& box,
                                                             const Binning& binning,
                                                             std::int64_t* block_all) {
   const Binning near = near_binning(binning);
+  const std::size_t n = near_pairs_.size();
+  int threads = 1;
+#ifdef _OPENMP
+  threads = std::max(1, omp_get_max_threads());
+#endif
   const std::size_t stride = (static_cast<std::size_t>(near_bins_ + 1) + 7) / 8 * 8;
-  thread_histograms_.assign(kCopies * stride, 0);
-  std::int64_t* histogram = thread_histograms_.data();
-  alignas(64) std::int32_t index[kTile];
-  near_pairs_.count(
-      x, y, box, [&](double xi, double yi, const double* xj, const double* yj, std::size_t count) {
-        count_tile(box, xi, yi, xj, yj, count, near, histogram, stride, index);
-      });
-  for (std::size_t copy = 0; copy < kCopies; ++copy) {
-    for (std::int32_t b = 0; b < near_bins_; ++b) block_all[b] += histogram[copy * stride + b];
+  thread_histograms_.assign(static_cast<std::size_t>(threads) * kCopies * stride, 0);
+  // Chunks of consecutive grains in cell order: each thread's partners stay in its cache, and the
+  // integer counts do not depend on how the chunks are shared.
+  constexpr std::size_t kChunk = 256;
+  const auto chunks = static_cast<std::int64_t>((n + kChunk - 1) / kChunk);
+#pragma omp parallel num_threads(threads) if (n >= 2048)
+  {
+    int thread = 0;
+#ifdef _OPENMP
+    thread = omp_get_thread_num();
+#endif
+    std::int64_t* histogram = thread_histograms_.data() + thread * kCopies * stride;
+    alignas(64) std::int32_t index[kTile];
+#pragma omp for schedule(dynamic, 1)
+    for (std::int64_t chunk = 0; chunk < chunks; ++chunk) {
+      const auto begin = static_cast<std::size_t>(chunk) * kChunk;
+      near_pairs_.count(
+          begin, std::min(n, begin + kChunk), box,
+          [&](double xi, double yi, const double* xj, const double* yj, std::size_t count) {
+            count_tile(box, xi, yi, xj, yj, count, near, histogram, stride, index);
+          });
+    }
+  }
+  for (int thread = 0; thread < threads; ++thread) {
+    for (std::size_t copy = 0; copy < kCopies; ++copy) {
+      const std::int64_t* histogram =
+          thread_histograms_.data() + (thread * kCopies + copy) * stride;
+      for (std::int32_t b = 0; b < near_bins_; ++b) block_all[b] += histogram[b];
+    }
   }
 }
 

@@ -176,9 +176,8 @@ class PairCorrelationAccumulator {
   /// too small for it.
   void count_near_bins(std::span<const double> x, std::span<const double> y,
                        const LeesEdwardsBox& box, const Binning& binning, std::int64_t* block_all);
-  /// The near bins from the cell list built for this snapshot.
-  void count_near_bins_from_cells(std::span<const double> x, std::span<const double> y,
-                                  const LeesEdwardsBox& box, const Binning& binning,
+  /// The near bins from the cell list built for this snapshot (OpenMP over runs of cells).
+  void count_near_bins_from_cells(const LeesEdwardsBox& box, const Binning& binning,
                                   std::int64_t* block_all);
   /// The whole triangle into bins [0, bins) (OpenMP over rows).
   void count_all_bins(std::span<const double> x, std::span<const double> y,
