@@ -2,15 +2,15 @@
 """The online analyses' share of the measured window, binaries side by side.
 
     bench/analysis_cost.py [--binary B ...] [--heights 20,60,120] [--inertial 0.5,0.2,0.1]
-                           [--threads 1] [--rounds 2] [--strain 4] [--snapshots-per-strain 4]
+                           [--threads 1] [--rounds 2] [--strain 25] [--snapshots-per-strain 4]
 
 Runs the paper's frictional scene (configs/paper_frictional.toml) at every (H, I) with each binary
-in turn, ROUNDS times (A, B, A, B, ...), each run a fixed 1-strain transient and a short window of
-STRAIN strains holding the default density of vortex snapshots (100 in 25 strains: 4 per strain),
-the MSD and the vortex statistics on, and prints per point the median `analysis_cost_fraction`
-(the analyses' wall time over the window's) of every binary and its ratio to the first. Short
-windows keep the sweep of sizes cheap; the fraction depends on the density of snapshots and MSD
-samples, not on the window's length.
+in turn, ROUNDS times (A, B, A, B, ...), each run a fixed 1-strain transient and a window of STRAIN
+strains holding the default density of vortex snapshots (100 in 25 strains: 4 per strain), the MSD
+and the vortex statistics on, and prints per point the median `analysis_cost_fraction` (the
+analyses' wall time over the window's) of every binary and its ratio to the first. Keep the
+paper's 25 strains: the MSD stores at most 200 time origins, so a shorter window pairs each sample
+with more of them and its share grows.
 """
 import argparse
 import json
@@ -41,7 +41,7 @@ def main():
     ap.add_argument("--inertial", default="0.5,0.2,0.1")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=2)
-    ap.add_argument("--strain", type=float, default=4.0)
+    ap.add_argument("--strain", type=float, default=25.0)
     ap.add_argument("--snapshots-per-strain", type=float, default=4.0)
     args = ap.parse_args()
     binaries = args.binary or [str(ROOT / "build/release/shearcell")]
