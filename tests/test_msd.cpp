@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "src/analysis/msd.h"
@@ -18,6 +19,14 @@
 
 namespace shearcell {
 namespace {
+
+/// The accumulator's checkpoint fields under `prefix`, as a run's checkpoint holds them.
+io::CheckpointData saved_checkpoint(MsdAccumulator& msd, const std::string& prefix) {
+  io::CheckpointData data;
+  SavingArchive saving(data);
+  msd.visit(saving, prefix);
+  return data;
+}
 
 // Trajectories stored sample-major: dy[n * grains + i].
 struct Trajectories {
@@ -272,9 +281,7 @@ TEST(Msd, AccumulatorSaveLoadMidStreamIsBitIdentical) {
        {std::size_t{0}, std::size_t{1}, std::size_t{137}, std::size_t{400}}) {
     MsdAccumulator first(t.grains, options);
     for (std::size_t n = 0; n < stop; ++n) first.add_sample(n * 0.1, t.sample(n));
-    io::CheckpointData data;
-    SavingArchive saving(data);
-    first.visit(saving, "analysis/msd/");
+    const io::CheckpointData data = saved_checkpoint(first, "analysis/msd/");
     MsdAccumulator resumed(t.grains, options);
     LoadingArchive loading(data, "checkpoint.h5");
     resumed.visit(loading, "analysis/msd/");
@@ -351,9 +358,7 @@ TEST(Msd, LengthenedAccumulatorSaveLoadIsBitIdentical) {
     MsdAccumulator first(t.grains, options);
     first.extend_window(2.5);
     for (std::size_t n = 0; n < stop; ++n) first.add_sample(n * 0.1, t.sample(n));
-    io::CheckpointData data;
-    SavingArchive saving(data);
-    first.visit(saving, "analysis/msd/");
+    const io::CheckpointData data = saved_checkpoint(first, "analysis/msd/");
     MsdAccumulator resumed(t.grains, options);
     LoadingArchive loading(data, "checkpoint.h5");
     EXPECT_THROW(resumed.visit(loading, "analysis/msd/"), std::invalid_argument)
@@ -376,9 +381,7 @@ TEST(Msd, AccumulatorRejectsMisuse) {
   EXPECT_THROW(msd.add_sample(0.2, dy), std::invalid_argument);  // a sample was skipped
   msd.add_sample(0.1, dy);
 
-  io::CheckpointData data;
-  SavingArchive saving(data);
-  msd.visit(saving, "m/");
+  const io::CheckpointData data = saved_checkpoint(msd, "m/");
   LoadingArchive loading(data, "checkpoint.h5");
   MsdAccumulator other_grains(5, options);
   EXPECT_THROW(other_grains.visit(loading, "m/"), std::invalid_argument);

@@ -44,41 +44,48 @@ double squared_distance(const LeesEdwardsBox& box, double xa, double ya, double 
   return s.dx * s.dx + s.dy * s.dy;
 }
 
-// Every pair closer than `range` handed over exactly once, none twice (in any range split).
-void expect_every_near_pair_once(const Points& p, const LeesEdwardsBox& box, double range,
-                                 std::size_t split) {
+// What the cell list handed over against a brute-force loop: pairs closer than `range` it
+// missed, pairs it handed over more than once (in any range split), and the pairs closer than
+// `range` there are.
+struct HandOverCheck {
+  std::size_t missed = 0, repeated = 0, near = 0;
+};
+
+HandOverCheck check_hand_over(const Points& p, const LeesEdwardsBox& box, double range,
+                              std::size_t split) {
+  HandOverCheck check;
   NearPairCells cells;
-  ASSERT_TRUE(cells.build(p.x, p.y, box, range));
+  if (!cells.build(p.x, p.y, box, range)) {
+    check.missed = p.x.size() * p.x.size();  // a refused build hands nothing over
+    return check;
+  }
   std::map<PairKey, int> handed;
   for (std::size_t begin = 0; begin < cells.size(); begin += split) {
     cells.count(begin, begin + split, box,
                 [&](double xi, double yi, const double* xj, const double* yj, std::size_t count) {
-                  ASSERT_LE(count, NearPairCells::kBatch);
+                  if (count > NearPairCells::kBatch) ++check.repeated;  // a batch overrun
                   for (std::size_t k = 0; k < count; ++k) ++handed[key_of(xi, yi, xj[k], yj[k])];
                 });
   }
-  for (const auto& [pair, times] : handed) {
-    ASSERT_EQ(times, 1) << "pair (" << pair.first.first << ", " << pair.first.second << ") - ("
-                        << pair.second.first << ", " << pair.second.second << ") handed " << times
-                        << " times";
-  }
-  std::size_t near = 0;
+  for (const auto& entry : handed) check.repeated += entry.second > 1 ? 1 : 0;
   for (std::size_t a = 0; a < p.x.size(); ++a) {
     for (std::size_t b = a + 1; b < p.x.size(); ++b) {
       if (squared_distance(box, p.x[a], p.y[a], p.x[b], p.y[b]) >= range * range) continue;
-      ++near;
-      EXPECT_EQ(handed.count(key_of(p.x[a], p.y[a], p.x[b], p.y[b])), 1u)
-          << "pair " << a << "-" << b << " closer than " << range << " was not handed over";
+      ++check.near;
+      check.missed += handed.count(key_of(p.x[a], p.y[a], p.x[b], p.y[b])) == 1 ? 0 : 1;
     }
   }
-  EXPECT_GT(near, p.x.size());  // the scene has near pairs to miss
+  return check;
 }
 
 TEST(NearPairCells, EveryNearPairOnceInAShearedCell) {
   for (const double offset : {0.0, 0.37, 7.5, 12.999, 19.2}) {
     SCOPED_TRACE(offset);
     const LeesEdwardsBox box{20.0, 24.0, offset, 0.1};
-    expect_every_near_pair_once(uniform_points(600, box, 11), box, 6.0, 600);
+    const HandOverCheck check = check_hand_over(uniform_points(600, box, 11), box, 6.0, 600);
+    EXPECT_EQ(check.missed, 0u);
+    EXPECT_EQ(check.repeated, 0u);
+    EXPECT_GT(check.near, 600u);  // the scene has near pairs to miss
   }
 }
 
@@ -86,10 +93,16 @@ TEST(NearPairCells, EveryNearPairOnceWithTheFewestCellsAndUnevenCells) {
   // Five by five cells (wider than half the range): runs touch every column of a row, and the two
   // rows above a grain in the top rows wrap to the bottom ones.
   const LeesEdwardsBox narrow{15.5, 15.2, 4.1, 0.1};
-  expect_every_near_pair_once(uniform_points(500, narrow, 3), narrow, 6.0, 500);
+  const HandOverCheck few = check_hand_over(uniform_points(500, narrow, 3), narrow, 6.0, 500);
+  EXPECT_EQ(few.missed, 0u);
+  EXPECT_EQ(few.repeated, 0u);
+  EXPECT_GT(few.near, 500u);
   // Many thin rows and wide columns.
   const LeesEdwardsBox tall{31.0, 57.0, 20.4, 0.1};
-  expect_every_near_pair_once(uniform_points(900, tall, 5), tall, 2.5, 900);
+  const HandOverCheck thin = check_hand_over(uniform_points(900, tall, 5), tall, 2.5, 900);
+  EXPECT_EQ(thin.missed, 0u);
+  EXPECT_EQ(thin.repeated, 0u);
+  EXPECT_GT(thin.near, 900u);
 }
 
 TEST(NearPairCells, RangesOfGrainsTogetherHandOverEveryPairOnce) {
@@ -97,7 +110,10 @@ TEST(NearPairCells, RangesOfGrainsTogetherHandOverEveryPairOnce) {
   const Points p = uniform_points(1500, box, 7);
   for (const std::size_t split : {1u, 7u, 256u, 1000u}) {
     SCOPED_TRACE(split);
-    expect_every_near_pair_once(p, box, 3.0, split);
+    const HandOverCheck check = check_hand_over(p, box, 3.0, split);
+    EXPECT_EQ(check.missed, 0u);
+    EXPECT_EQ(check.repeated, 0u);
+    EXPECT_GT(check.near, p.x.size());
   }
 }
 

@@ -296,28 +296,57 @@ void PairCorrelationAccumulator::count_near_bins(std::span<const double> x,
   count_all_bins(x, y, box, near, block_all, near_bins_);
 }
 
+int PairCorrelationAccumulator::team_size() {
+#ifdef _OPENMP
+  return std::max(1, omp_get_max_threads());
+#else
+  return 1;
+#endif
+}
+
+std::size_t PairCorrelationAccumulator::zero_thread_histograms(int threads, std::int32_t bins) {
+  // Padded to a cache line, so that threads never write into one another's line; zeroed here, not
+  // by each thread: a team may run with fewer threads (an `if` clause) and the merge reads every
+  // slot. One slot past the bins takes the pairs outside them.
+  const std::size_t stride = (static_cast<std::size_t>(bins + 1) + 7) / 8 * 8;
+  thread_histograms_.assign(static_cast<std::size_t>(threads) * kCopies * stride, 0);
+  return stride;
+}
+
+std::int64_t* PairCorrelationAccumulator::own_histograms(std::size_t stride) {
+  int thread = 0;
+#ifdef _OPENMP
+  thread = omp_get_thread_num();
+#endif
+  return thread_histograms_.data() + static_cast<std::size_t>(thread) * kCopies * stride;
+}
+
+void PairCorrelationAccumulator::merge_thread_histograms(int threads, std::size_t stride,
+                                                         std::int32_t bins,
+                                                         std::int64_t* block_all) const {
+  for (int thread = 0; thread < threads; ++thread) {
+    for (std::size_t copy = 0; copy < kCopies; ++copy) {
+      const std::int64_t* histogram =
+          thread_histograms_.data() + (thread * kCopies + copy) * stride;
+      for (std::int32_t b = 0; b < bins; ++b) block_all[b] += histogram[b];
+    }
+  }
+}
+
 void PairCorrelationAccumulator::count_near_bins_from_cells(const LeesEdwardsBox& box,
                                                             const Binning& binning,
                                                             std::int64_t* block_all) {
   const Binning near = near_binning(binning);
   const std::size_t n = near_pairs_.size();
-  int threads = 1;
-#ifdef _OPENMP
-  threads = std::max(1, omp_get_max_threads());
-#endif
-  const std::size_t stride = (static_cast<std::size_t>(near_bins_ + 1) + 7) / 8 * 8;
-  thread_histograms_.assign(static_cast<std::size_t>(threads) * kCopies * stride, 0);
+  const int threads = team_size();
+  const std::size_t stride = zero_thread_histograms(threads, near_bins_);
   // Chunks of consecutive grains in cell order: each thread's partners stay in its cache, and the
   // integer counts do not depend on how the chunks are shared.
   constexpr std::size_t kChunk = 256;
   const auto chunks = static_cast<std::int64_t>((n + kChunk - 1) / kChunk);
 #pragma omp parallel num_threads(threads) if (n >= 2048)
   {
-    int thread = 0;
-#ifdef _OPENMP
-    thread = omp_get_thread_num();
-#endif
-    std::int64_t* histogram = thread_histograms_.data() + thread * kCopies * stride;
+    std::int64_t* histogram = own_histograms(stride);
     alignas(64) std::int32_t index[kTile];
 #pragma omp for schedule(dynamic, 1)
     for (std::int64_t chunk = 0; chunk < chunks; ++chunk) {
@@ -329,13 +358,7 @@ void PairCorrelationAccumulator::count_near_bins_from_cells(const LeesEdwardsBox
           });
     }
   }
-  for (int thread = 0; thread < threads; ++thread) {
-    for (std::size_t copy = 0; copy < kCopies; ++copy) {
-      const std::int64_t* histogram =
-          thread_histograms_.data() + (thread * kCopies + copy) * stride;
-      for (std::int32_t b = 0; b < near_bins_; ++b) block_all[b] += histogram[b];
-    }
-  }
+  merge_thread_histograms(threads, stride, near_bins_, block_all);
 }
 
 void PairCorrelationAccumulator::count_all_bins(std::span<const double> x,
@@ -343,25 +366,14 @@ void PairCorrelationAccumulator::count_all_bins(std::span<const double> x,
                                                 const LeesEdwardsBox& box, const Binning& binning,
                                                 std::int64_t* block_all, std::int32_t bins) {
   const std::size_t n = x.size();
-  int threads = 1;
-#ifdef _OPENMP
-  threads = std::max(1, omp_get_max_threads());
-#endif
-  // Padded to a cache line, so that threads never write into one another's line.
-  const std::size_t stride = (static_cast<std::size_t>(bins + 1) + 7) / 8 * 8;
-  // Zeroed here, not by each thread: a team may run with fewer threads (the `if` below) and the
-  // merge reads every slot.
-  thread_histograms_.assign(static_cast<std::size_t>(threads) * kCopies * stride, 0);
+  const int threads = team_size();
+  const std::size_t stride = zero_thread_histograms(threads, bins);
   const double* xs = x.data();
   const double* ys = y.data();
   // A few hundred grains are done faster than a thread team wakes up.
 #pragma omp parallel num_threads(threads) if (n >= 512)
   {
-    int thread = 0;
-#ifdef _OPENMP
-    thread = omp_get_thread_num();
-#endif
-    std::int64_t* histogram = thread_histograms_.data() + thread * kCopies * stride;
+    std::int64_t* histogram = own_histograms(stride);
     alignas(64) std::int32_t index[kTile];
     // Row i holds n - 1 - i pairs: dynamic scheduling evens out the triangle.
 #pragma omp for schedule(dynamic, 16)
@@ -369,13 +381,7 @@ void PairCorrelationAccumulator::count_all_bins(std::span<const double> x,
       count_row(box, xs, ys, i, n, binning, histogram, stride, index);
     }
   }
-  for (int thread = 0; thread < threads; ++thread) {
-    for (std::size_t copy = 0; copy < kCopies; ++copy) {
-      const std::int64_t* histogram =
-          thread_histograms_.data() + (thread * kCopies + copy) * stride;
-      for (std::int32_t b = 0; b < bins; ++b) block_all[b] += histogram[b];
-    }
-  }
+  merge_thread_histograms(threads, stride, bins, block_all);
 }
 
 void PairCorrelationAccumulator::summarise(std::size_t first, std::size_t last,

@@ -179,6 +179,16 @@ class PairCorrelationAccumulator {
   /// The near bins from the cell list built for this snapshot (OpenMP over runs of cells).
   void count_near_bins_from_cells(const LeesEdwardsBox& box, const Binning& binning,
                                   std::int64_t* block_all);
+  /// OpenMP's thread count for the pair loops (1 without OpenMP).
+  static int team_size();
+  /// thread_histograms_ zeroed for `threads` teams of kCopies histograms of `bins` + 1 slots;
+  /// returns the stride between histograms.
+  std::size_t zero_thread_histograms(int threads, std::int32_t bins);
+  /// The calling OpenMP thread's kCopies histograms.
+  std::int64_t* own_histograms(std::size_t stride);
+  /// Adds every thread's and copy's first `bins` slots into block_all.
+  void merge_thread_histograms(int threads, std::size_t stride, std::int32_t bins,
+                               std::int64_t* block_all) const;
   /// The whole triangle into bins [0, bins) (OpenMP over rows).
   void count_all_bins(std::span<const double> x, std::span<const double> y,
                       const LeesEdwardsBox& box, const Binning& binning, std::int64_t* block_all,
