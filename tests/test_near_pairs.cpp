@@ -45,10 +45,10 @@ double squared_distance(const LeesEdwardsBox& box, double xa, double ya, double 
 }
 
 // What the cell list handed over against a brute-force loop: pairs closer than `range` it
-// missed, pairs it handed over more than once (in any range split), and the pairs closer than
-// `range` there are.
+// missed, pairs it handed over more than once (in any range split), batches longer than kBatch,
+// and the pairs closer than `range` there are.
 struct HandOverCheck {
-  std::size_t missed = 0, repeated = 0, near = 0;
+  std::size_t missed = 0, repeated = 0, oversized_batches = 0, near = 0;
 };
 
 HandOverCheck check_hand_over(const Points& p, const LeesEdwardsBox& box, double range,
@@ -63,7 +63,7 @@ HandOverCheck check_hand_over(const Points& p, const LeesEdwardsBox& box, double
   for (std::size_t begin = 0; begin < cells.size(); begin += split) {
     cells.count(begin, begin + split, box,
                 [&](double xi, double yi, const double* xj, const double* yj, std::size_t count) {
-                  if (count > NearPairCells::kBatch) ++check.repeated;  // a batch overrun
+                  check.oversized_batches += count > NearPairCells::kBatch ? 1 : 0;
                   for (std::size_t k = 0; k < count; ++k) ++handed[key_of(xi, yi, xj[k], yj[k])];
                 });
   }
@@ -85,6 +85,7 @@ TEST(NearPairCells, EveryNearPairOnceInAShearedCell) {
     const HandOverCheck check = check_hand_over(uniform_points(600, box, 11), box, 6.0, 600);
     EXPECT_EQ(check.missed, 0u);
     EXPECT_EQ(check.repeated, 0u);
+    EXPECT_EQ(check.oversized_batches, 0u);
     EXPECT_GT(check.near, 600u);  // the scene has near pairs to miss
   }
 }
@@ -96,12 +97,14 @@ TEST(NearPairCells, EveryNearPairOnceWithTheFewestCellsAndUnevenCells) {
   const HandOverCheck few = check_hand_over(uniform_points(500, narrow, 3), narrow, 6.0, 500);
   EXPECT_EQ(few.missed, 0u);
   EXPECT_EQ(few.repeated, 0u);
+  EXPECT_EQ(few.oversized_batches, 0u);
   EXPECT_GT(few.near, 500u);
   // Many thin rows and wide columns.
   const LeesEdwardsBox tall{31.0, 57.0, 20.4, 0.1};
   const HandOverCheck thin = check_hand_over(uniform_points(900, tall, 5), tall, 2.5, 900);
   EXPECT_EQ(thin.missed, 0u);
   EXPECT_EQ(thin.repeated, 0u);
+  EXPECT_EQ(thin.oversized_batches, 0u);
   EXPECT_GT(thin.near, 900u);
 }
 
@@ -113,6 +116,7 @@ TEST(NearPairCells, RangesOfGrainsTogetherHandOverEveryPairOnce) {
     const HandOverCheck check = check_hand_over(p, box, 3.0, split);
     EXPECT_EQ(check.missed, 0u);
     EXPECT_EQ(check.repeated, 0u);
+    EXPECT_EQ(check.oversized_batches, 0u);
     EXPECT_GT(check.near, p.x.size());
   }
 }

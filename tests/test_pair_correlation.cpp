@@ -301,6 +301,33 @@ TEST(PairCorrelation, RejectsBadInput) {
 namespace shearcell {
 namespace {
 
+// The snapshots first, second, first counted in one go, and counted again by an accumulator of
+// `resumed_options` that loads the checkpoint taken after the first (by one of `options`), edited
+// by `edit` first. Returns both results and the checkpoint as loaded.
+struct ResumedAfterFirst {
+  PairCorrelationResult uninterrupted, resumed;
+  io::CheckpointData checkpoint;
+};
+
+template <class Edit>
+ResumedAfterFirst resume_after_first(const RandomScene& first, const RandomScene& second,
+                                     const PairCorrelationOptions& options,
+                                     const PairCorrelationOptions& resumed_options, Edit&& edit) {
+  PairCorrelationAccumulator uninterrupted(options), before(options), resumed(resumed_options);
+  for (const RandomScene* s : {&first, &second, &first})
+    uninterrupted.add_snapshot(s->x, s->y, s->box, s->vortices.view());
+  before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
+  ResumedAfterFirst out;
+  out.checkpoint = saved_checkpoint(before);
+  edit(out.checkpoint);
+  load_checkpoint(resumed, out.checkpoint);
+  resumed.add_snapshot(second.x, second.y, second.box, second.vortices.view());
+  resumed.add_snapshot(first.x, first.y, first.box, first.vortices.view());
+  out.uninterrupted = uninterrupted.result();
+  out.resumed = resumed.result();
+  return out;
+}
+
 TEST(PairCorrelation, ACheckpointOfTheEverySnapshotLayoutContinuesCountingEverySnapshot) {
   // Checkpoints written when every snapshot counted all pairs: a four-entry layout and no
   // reference counts. A run configured with sparse references continues them as they began.
@@ -312,18 +339,13 @@ TEST(PairCorrelation, ACheckpointOfTheEverySnapshotLayoutContinuesCountingEveryS
   PairCorrelationOptions sparse = every;
   sparse.reference_every = 2;
   sparse.exact_within = 3.0;
-  PairCorrelationAccumulator uninterrupted(every), before(every);
-  for (const RandomScene* s : {&first, &second, &first})
-    uninterrupted.add_snapshot(s->x, s->y, s->box, s->vortices.view());
-  before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
-  io::CheckpointData data = saved_checkpoint(before);
-  data.integers["analysis/gr/layout"].resize(4);
-  data.integers.erase("analysis/gr/reference_snapshots");
-  PairCorrelationAccumulator resumed(sparse);
-  load_checkpoint(resumed, data);
-  resumed.add_snapshot(second.x, second.y, second.box, second.vortices.view());
-  resumed.add_snapshot(first.x, first.y, first.box, first.vortices.view());
-  const PairCorrelationResult a = uninterrupted.result(), b = resumed.result();
+  ResumedAfterFirst r =
+      resume_after_first(first, second, every, sparse, [](io::CheckpointData& data) {
+        data.integers["analysis/gr/layout"].resize(4);
+        data.integers.erase("analysis/gr/reference_snapshots");
+      });
+  const PairCorrelationResult &a = r.uninterrupted, &b = r.resumed;
+  io::CheckpointData& data = r.checkpoint;
   EXPECT_EQ(b.reference_snapshots, 3);
   EXPECT_EQ(a.all_pairs, b.all_pairs);
   EXPECT_EQ(a.same_pairs, b.same_pairs);
@@ -545,16 +567,10 @@ TEST(PairCorrelationHomogeneous, ACheckpointWithCountedFarBinsContinuesCountingT
   counted.blocks = 3;
   PairCorrelationOptions homogeneous = counted;
   homogeneous.far_pairs = FarPairs::Homogeneous;
-  PairCorrelationAccumulator uninterrupted(counted), before(counted), resumed(homogeneous);
-  for (const RandomScene* s : {&first, &second, &first})
-    uninterrupted.add_snapshot(s->x, s->y, s->box, s->vortices.view());
-  before.add_snapshot(first.x, first.y, first.box, first.vortices.view());
-  io::CheckpointData data = saved_checkpoint(before);
-  EXPECT_EQ(data.integers.at("analysis/gr/layout").size(), 6u);
-  load_checkpoint(resumed, data);
-  resumed.add_snapshot(second.x, second.y, second.box, second.vortices.view());
-  resumed.add_snapshot(first.x, first.y, first.box, first.vortices.view());
-  const PairCorrelationResult a = uninterrupted.result(), b = resumed.result();
+  const ResumedAfterFirst r =
+      resume_after_first(first, second, counted, homogeneous, [](io::CheckpointData&) {});
+  EXPECT_EQ(r.checkpoint.integers.at("analysis/gr/layout").size(), 6u);
+  const PairCorrelationResult &a = r.uninterrupted, &b = r.resumed;
   EXPECT_EQ(b.reference_snapshots, 2);
   EXPECT_EQ(a.all_pairs_per_window, b.all_pairs_per_window);
   EXPECT_EQ(a.vortex_size, b.vortex_size);
